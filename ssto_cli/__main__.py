@@ -1,0 +1,5 @@
+"""Allow ``python -m ssto_cli``."""
+
+from ssto_cli.cli import main
+
+main()

@@ -1,0 +1,1 @@
+"""Case files, vehicle files and result files: the package edges (pydantic, YAML, HDF5)."""

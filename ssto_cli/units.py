@@ -1,0 +1,163 @@
+"""Unit strings at the edges: text such as ``"2000 lbf/ft**2"`` to an SI float, and back.
+
+One pint registry serves the whole package; only the case reader and the report layer call
+this module. Inside the package every quantity is a plain SI float (m, kg, s, N, Pa, K, W, rad).
+
+``BTU`` (and ``Btu``) in a unit string means the International Table BTU (1055.05585262 J),
+the unit of the paper's heating constant; pint's own ``BTU`` is the ISO 31-4 value
+1055.056 J, so the text is rewritten to pint's ``Btu_it`` before parsing.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Final
+
+import pint
+
+__all__ = [
+    "DIMENSIONS",
+    "UnitError",
+    "Dimension",
+    "parse_quantity",
+    "format_quantity",
+    "registry",
+]
+
+
+class UnitError(ValueError):
+    """A unit string that does not parse, or has the wrong dimension."""
+
+
+@dataclass(frozen=True)
+class Dimension:
+    """A physical dimension the case files use.
+
+    Parameters
+    ----------
+    name
+        Short name used in messages (``"pressure"``).
+    pint_dimensionality
+        pint's dimensionality string (``"[mass] / [length] / [time] ** 2"``).
+    si_unit
+        The SI unit inside the package (``"Pa"``).
+    paper_unit
+        The paper's English unit for display (``"lbf/ft**2"``).
+    example
+        An example string for error messages.
+    """
+
+    name: str
+    pint_dimensionality: str
+    si_unit: str
+    paper_unit: str
+    example: str
+
+
+DIMENSIONS: Final[dict[str, Dimension]] = {
+    d.name: d
+    for d in (
+        Dimension("length", "[length]", "m", "ft", "354000 ft"),
+        Dimension("mass", "[mass]", "kg", "slug", "8703 slug"),
+        Dimension("force", "[mass] * [length] / [time] ** 2", "N", "lbf", "280000 lbf"),
+        Dimension("pressure", "[mass] / [length] / [time] ** 2", "Pa", "lbf/ft**2", "2000 lbf/ft**2"),
+        Dimension("heat_flux", "[mass] / [time] ** 3", "W/m**2", "BTU/ft**2/s", "400 BTU/ft**2/s"),
+        Dimension("acceleration", "[length] / [time] ** 2", "m/s**2", "g0", "1 g0"),
+        Dimension("velocity", "[length] / [time]", "m/s", "ft/s", "10000 ft/s"),
+        Dimension("time", "[time]", "s", "s", "450 s"),
+        Dimension("angle", "", "rad", "deg", "2 deg"),
+        Dimension("angular_rate", "1 / [time]", "rad/s", "rad/s", "0.103 rad/s"),
+        Dimension("frequency", "1 / [time]", "Hz", "Hz", "10 Hz"),
+        Dimension("area", "[length] ** 2", "m**2", "ft**2", "6000 ft**2"),
+    )
+}
+
+_BTU = re.compile(r"\b(BTU|Btu)\b")
+_ANGLE_UNITS: Final[tuple[str, ...]] = ("radian", "degree", "arcminute", "arcsecond", "turn")
+
+
+@lru_cache(maxsize=1)
+def registry() -> pint.UnitRegistry:
+    """Return the package's single pint registry."""
+    return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+
+
+def _parse(text: str) -> pint.Quantity:
+    ureg = registry()
+    try:
+        q = ureg.Quantity(_BTU.sub("Btu_it", text.strip()))
+    except (pint.errors.PintError, AttributeError, TypeError, SyntaxError, ValueError) as exc:
+        raise UnitError(f"cannot read {text!r} as a quantity with a unit ({exc})") from None
+    return q
+
+
+def parse_quantity(text: str, dimension: str) -> float:
+    """Parse a quantity with a unit and return its SI value.
+
+    Parameters
+    ----------
+    text
+        A number followed by a unit, e.g. ``"2000 lbf/ft**2"``, ``"95.76 kPa"``,
+        ``"100 nmi"``, ``"400 BTU/ft**2/s"``, ``"0.103 rad/s"``.
+    dimension
+        A key of :data:`DIMENSIONS`.
+
+    Returns
+    -------
+    float
+        The value in the dimension's SI unit.
+
+    Raises
+    ------
+    UnitError
+        When the text is not a number with a unit, or its unit is of another dimension.
+
+    Examples
+    --------
+    >>> round(parse_quantity("2000 lbf/ft**2", "pressure"), 3)
+    95760.518
+    """
+    dim = DIMENSIONS[dimension]
+    if not isinstance(text, str):
+        raise UnitError(
+            f"expected a {dim.name} with a unit, such as {dim.example!r}; got the bare value {text!r}"
+        )
+    q = _parse(text)
+    unit_names = [str(u) for u in q.unit_items()] if hasattr(q, "unit_items") else []
+    if dimension == "angle":
+        # pint treats angles as dimensionless: demand an explicit angle unit.
+        if not q.dimensionless or not any(str(u) in _ANGLE_UNITS for u, _ in q.unit_items()):
+            raise UnitError(
+                f"expected an angle with a unit, such as {dim.example!r}; got {text!r}"
+            )
+    else:
+        if not unit_names or q.dimensionless:
+            raise UnitError(
+                f"expected a {dim.name} with a unit, such as {dim.example!r}; got {text!r}"
+            )
+        if q.dimensionality != registry().get_dimensionality(dim.pint_dimensionality):
+            raise UnitError(
+                f"expected a {dim.name} (for example {dim.example!r}); {text!r} is a "
+                f"{q.dimensionality}"
+            )
+    value = float(q.to(dim.si_unit).magnitude)
+    return value
+
+
+def format_quantity(value_si: float, dimension: str, unit: str | None = None, digits: int = 6) -> str:
+    """Format an SI value in another unit of the same dimension (the paper's by default).
+
+    Examples
+    --------
+    >>> format_quantity(95760.518, "pressure")
+    '2000 lbf/ft**2'
+    """
+    dim = DIMENSIONS[dimension]
+    target = unit or dim.paper_unit
+    if not math.isfinite(value_si):
+        return f"{value_si} {target}"
+    q = registry().Quantity(value_si, dim.si_unit).to(_BTU.sub("Btu_it", target))
+    return f"{q.magnitude:.{digits}g} {target}"
