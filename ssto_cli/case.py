@@ -1,0 +1,300 @@
+"""The domain form of a case: what one run of the tool is asked to do, in SI.
+
+A case file (YAML, read by :mod:`ssto_cli.io.cases`, checked by :mod:`ssto_cli.io.schema`) is
+turned into the frozen dataclasses below by ``CaseConfig.to_domain``. Everything here is a plain
+float in SI units (m, kg, s, N, Pa, W/m^2, rad, rad/s, Hz) or a dimensionless number; load
+limits are load factors in units of g0 (paper Eqs. 6a, 6b divide by m g_o). Nothing in this
+module knows about YAML, pydantic or unit strings.
+
+The paper's case ("Aerospace Plane Guidance Using Time-Scale Decomposition and Feedback
+Linearization", section on the vehicle model and the minimum-fuel ascent): start at M 3.0 on
+q = 2000 lbf/ft^2 with W = 280,000 lbf and gamma = 0; limits q <= 2000 lbf/ft^2,
+|a| <= 1 g0, |n| <= 3 g0, Q <= 400 BTU/ft^2/s; circular orbit at 100 n.mi.; edge of the
+sensible atmosphere at 354,000 ft; fuel counted to M 21.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+from ssto_cli.constants import R_EARTH
+from ssto_cli.vehicle import Vehicle
+
+__all__ = [
+    "CONSTRAINT_NAMES",
+    "Case",
+    "Constraint",
+    "Constraints",
+    "Controls",
+    "ControllerGains",
+    "GuidanceGains",
+    "InitialCondition",
+    "Numerics",
+    "Target",
+    "Transcription",
+]
+
+Transcription = Literal["hermite-simpson", "trapezoid", "radau"]
+"""Direct-collocation transcriptions the optimizer offers."""
+
+CONSTRAINT_NAMES: tuple[str, ...] = ("dynamic_pressure", "axial_load", "normal_load", "heating")
+"""The path constraints of the paper (Eqs. 5-7), in the order the paper lists them."""
+
+
+@dataclass(frozen=True)
+class InitialCondition:
+    """State at the start of the ascent (paper: M 3, q = 2000 lbf/ft^2, W = 280,000 lbf).
+
+    Parameters
+    ----------
+    mach
+        Mach number M, dimensionless.
+    altitude
+        Geometric altitude h above the spherical Earth's surface, m. When the case gives a
+        dynamic pressure instead, this is the altitude where q(h, M) equals it.
+    velocity
+        Speed V = M a(h), m/s.
+    mass
+        Mass m, kg (W / g0 when the case gives a weight).
+    flight_path_angle
+        Flight-path angle gamma, rad.
+    dynamic_pressure
+        q = rho(h) V^2 / 2 at that state, Pa (given, or implied by the altitude).
+    """
+
+    mach: float
+    altitude: float
+    velocity: float
+    mass: float
+    flight_path_angle: float
+    dynamic_pressure: float
+
+    @property
+    def radius(self) -> float:
+        """Radius r = R_E + h, m."""
+        return R_EARTH + self.altitude
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """One path constraint: its upper limit and whether the run enforces it.
+
+    Parameters
+    ----------
+    limit
+        Upper limit in the constraint's unit: Pa for dynamic pressure, W/m^2 for heating,
+        load factor in g0 (dimensionless) for axial and normal load.
+    enabled
+        False leaves the constraint out of the optimization and the guidance; it is still
+        evaluated and reported.
+    """
+
+    limit: float
+    enabled: bool = True
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """The path constraints of the paper.
+
+    Parameters
+    ----------
+    dynamic_pressure
+        q <= q_max, Pa (paper: 2000 lbf/ft^2).
+    axial_load
+        |a| <= a_max, load factor in g0 along the body axis (Eq. 6a; paper: 1).
+    normal_load
+        |n| <= n_max, load factor in g0 normal to the body axis (Eq. 6b; paper: 3).
+    heating
+        Q <= Q_max, W/m^2 (Eq. 7; paper: 400 BTU/ft^2/s).
+    """
+
+    dynamic_pressure: Constraint
+    axial_load: Constraint
+    normal_load: Constraint
+    heating: Constraint
+
+    def enabled_names(self) -> tuple[str, ...]:
+        """Names (from :data:`CONSTRAINT_NAMES`) of the constraints the run enforces."""
+        return tuple(n for n in CONSTRAINT_NAMES if getattr(self, n).enabled)
+
+    def by_name(self, name: str) -> Constraint:
+        """Return the constraint called ``name`` (a member of :data:`CONSTRAINT_NAMES`)."""
+        if name not in CONSTRAINT_NAMES:
+            raise KeyError(f"no constraint {name!r}; the constraints are {CONSTRAINT_NAMES}")
+        return getattr(self, name)
+
+
+@dataclass(frozen=True)
+class Target:
+    """Where the ascent ends and where fuel is counted.
+
+    Parameters
+    ----------
+    orbit_altitude
+        Altitude of the circular target orbit above the surface, m (paper: 100 n.mi.).
+    atmosphere_edge
+        Altitude of the edge of the sensible atmosphere, where Eq. (3) is applied, m
+        (paper: 354,000 ft).
+    final_mach
+        Mach number up to which fuel is counted for the paper's comparison (paper: 21).
+    """
+
+    orbit_altitude: float
+    atmosphere_edge: float
+    final_mach: float
+
+    @property
+    def orbit_radius(self) -> float:
+        """Radius of the target orbit r_LEO = R_E + h_orbit, m."""
+        return R_EARTH + self.orbit_altitude
+
+    @property
+    def edge_radius(self) -> float:
+        """Radius of the edge of the atmosphere r_e = R_E + h_edge, m."""
+        return R_EARTH + self.atmosphere_edge
+
+
+@dataclass(frozen=True)
+class Controls:
+    """Bounds on the controls shared by the optimizer, the slow solver and the guidance.
+
+    Parameters
+    ----------
+    alpha_min, alpha_max
+        Angle-of-attack range, rad. The paper gives none; the aerodynamic fits hold for
+        0-12 deg (errata item 13), which is the default.
+    """
+
+    alpha_min: float
+    alpha_max: float
+
+
+@dataclass(frozen=True)
+class ControllerGains:
+    """Gains of one feedback-linearized fast controller (Eq. 27 of the paper).
+
+    The PD law k_P (1 + k_D s) on the distinguished output makes the output error obey
+    e'' + k_P k_D e' + k_P e = 0, so omega_n^2 = k_P and 2 zeta omega_n = k_P k_D
+    (errata item 7).
+
+    Parameters
+    ----------
+    omega_n
+        Natural frequency of the closed fast loop, rad/s (paper, Fig. 4: 0.103 low gain,
+        1.03 high gain).
+    zeta
+        Damping ratio (paper: 0.780).
+    """
+
+    omega_n: float
+    zeta: float
+
+    @property
+    def k_p(self) -> float:
+        """Proportional gain k_P = omega_n^2, 1/s^2."""
+        return self.omega_n**2
+
+    @property
+    def k_d(self) -> float:
+        """Derivative time constant k_D = 2 zeta / omega_n, s."""
+        return 2.0 * self.zeta / self.omega_n
+
+
+@dataclass(frozen=True)
+class GuidanceGains:
+    """Settings of the composite guidance law (Eq. 20) and the constraint tracker.
+
+    Parameters
+    ----------
+    altitude, dynamic_pressure, heating, axial_load
+        Gains of the fast controller that tracks each distinguished output (Eqs. 28-32).
+    update_rate
+        Guidance updates per second, Hz (the paper gives none; errata item 13).
+    manifold_order
+        Order of the slow-manifold approximation: 0 (gamma_s = 0) or 1 (Eq. 23a).
+    """
+
+    altitude: ControllerGains
+    dynamic_pressure: ControllerGains
+    heating: ControllerGains
+    axial_load: ControllerGains
+    update_rate: float
+    manifold_order: Literal[0, 1]
+
+    @property
+    def update_period(self) -> float:
+        """Time between guidance updates, s."""
+        return 1.0 / self.update_rate
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """Settings of the direct-collocation optimizer.
+
+    Parameters
+    ----------
+    mesh_nodes
+        Number of collocation nodes of the first mesh.
+    tolerance
+        Mesh-refinement target: largest relative error of the state between nodes.
+    max_iterations
+        IPOPT iteration limit per solve.
+    transcription
+        The collocation scheme.
+    """
+
+    mesh_nodes: int
+    tolerance: float
+    max_iterations: int
+    transcription: Transcription
+
+
+@dataclass(frozen=True)
+class Case:
+    """Everything one run needs, in SI.
+
+    Parameters
+    ----------
+    name
+        Short label for file names and tables.
+    description
+        Free text from the case file.
+    vehicle
+        The vehicle model.
+    initial
+        State at the start of the ascent.
+    constraints
+        The path constraints.
+    target
+        Orbit, edge of the atmosphere and the Mach number where fuel is counted.
+    controls
+        Control bounds.
+    guidance
+        Guidance-law settings.
+    numerics
+        Optimizer settings.
+    """
+
+    name: str
+    vehicle: Vehicle
+    initial: InitialCondition
+    constraints: Constraints
+    target: Target
+    controls: Controls
+    guidance: GuidanceGains
+    numerics: Numerics
+    description: str = field(default="")
+
+    def __post_init__(self) -> None:
+        values = (
+            self.initial.mach,
+            self.initial.altitude,
+            self.initial.velocity,
+            self.initial.mass,
+            self.target.orbit_altitude,
+        )
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError("a case holds only finite initial and target values")

@@ -1,0 +1,222 @@
+"""Point-mass equations of motion of the paper, Eq. (1), written once.
+
+Flight in a great-circle plane over a spherical, homogeneous, non-rotating Earth with
+inverse-square gravity g = mu / r^2 (paper, "Equations of Motion"). The state is
+
+    x = (V, gamma, r, m)       speed m/s, flight-path angle rad, radius m, mass kg
+
+and the controls are
+
+    u = (alpha, eta_ab, eta_r)  angle of attack rad, air-breathing and rocket throttles in [0, 1]
+
+with the air-breathing mode (an index into ``vehicle.engine.modes``) held as a parameter.
+Every function accepts numpy arrays (vectorized, broadcast together) or CasADi expressions, so
+the optimizer, the slow solver and the simulator evaluate this one source (``ssto_cli.xp``).
+
+Derived quantities: dynamic pressure (Eq. 5), axial and normal load factors in body axes
+(Eqs. 6a, 6b), stagnation-point heating (Eq. 7), specific energy E = V^2/2 - mu/r and the
+energy-state coordinates (E, m, r, gamma) of Eq. (8), the level-flight lift of Eq. (10b) and
+the level axial load factor of Eq. (32).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ssto_cli import constants, xp
+from ssto_cli.vehicle import Vehicle
+
+__all__ = ["AscentModel", "Forces", "FlightCondition", "StateRates"]
+
+
+class FlightCondition(NamedTuple):
+    """Atmospheric flight condition at (V, r)."""
+
+    altitude: Any
+    """Geometric altitude h = r - R_E, m."""
+    density: Any
+    """rho(h), kg/m^3."""
+    speed_of_sound: Any
+    """a(h), m/s."""
+    mach: Any
+    """M = V / a."""
+    dynamic_pressure: Any
+    """q = rho V^2 / 2, Pa (Eq. 5)."""
+
+
+class Forces(NamedTuple):
+    """Forces and propellant flow at a state and control."""
+
+    lift: Any
+    """L = C_L q S, N."""
+    drag: Any
+    """D = C_D q S, N."""
+    thrust: Any
+    """T = eta_ab T_max_ab + eta_r T_max_r, N (Eq. 2a)."""
+    mass_flow: Any
+    """Propellant flow -dm/dt = T_ab/(g0 Isp_ab) + T_r/(g0 Isp_r), kg/s (Eqs. 1d, 2b)."""
+
+
+class StateRates(NamedTuple):
+    """Time derivatives of the state, Eq. (1)."""
+
+    speed: Any
+    flight_path_angle: Any
+    radius: Any
+    mass: Any
+
+
+@dataclass(frozen=True)
+class AscentModel:
+    """The vehicle flying in the atmosphere over a spherical Earth.
+
+    Parameters
+    ----------
+    vehicle
+        Aerodynamics, engine and rocket.
+    atmosphere
+        A smooth atmosphere (``ssto_cli.atmosphere.standard_atmosphere()``) with
+        ``density(h)`` and ``speed_of_sound(h)``.
+    mu
+        Gravitational parameter, m^3/s^2.
+    earth_radius
+        R_E, m.
+    g0
+        Standard gravity of the mass-flow equation (1d) and the load factors (6), m/s^2.
+    heating_constant
+        K of Eq. (7) in SI: Q [W/m^2] = K sqrt(rho) V^3.
+    """
+
+    vehicle: Vehicle
+    atmosphere: Any
+    mu: float = constants.MU_EARTH
+    earth_radius: float = constants.R_EARTH
+    g0: float = constants.G0
+    heating_constant: float = constants.HEATING_K
+
+    # --- flight condition -----------------------------------------------------------------
+    def flight_condition(self, speed: Any, radius: Any) -> FlightCondition:
+        """Altitude, density, speed of sound, Mach number and dynamic pressure (Eq. 5)."""
+        h = radius - self.earth_radius
+        rho = self.atmosphere.density(h)
+        a = self.atmosphere.speed_of_sound(h)
+        return FlightCondition(h, rho, a, speed / a, 0.5 * rho * speed**2)
+
+    def forces(
+        self, speed: Any, radius: Any, alpha: Any, eta_ab: Any, eta_r: Any, mode: int
+    ) -> Forces:
+        """Lift, drag, thrust (Eq. 2a) and propellant mass flow (Eqs. 1d, 2b)."""
+        fc = self.flight_condition(speed, radius)
+        v = self.vehicle
+        qs = fc.dynamic_pressure * v.reference_area
+        lift = v.aero.lift_coefficient(fc.mach, alpha) * qs
+        drag = v.aero.drag_coefficient(fc.mach, alpha) * qs
+        t_ab = eta_ab * v.engine.max_thrust(fc.mach, fc.altitude, mode)
+        t_r = eta_r * v.rocket.max_thrust
+        isp_ab = v.engine.specific_impulse(fc.mach, fc.altitude, mode)
+        # Eq. (2b) is the thrust-weighted harmonic mean of the two Isp; written as the sum of
+        # the two propellant flows it has no 0/0 at zero throttle.
+        mdot = t_ab / (self.g0 * isp_ab) + t_r / (self.g0 * v.rocket.specific_impulse)
+        return Forces(lift, drag, t_ab + t_r, mdot)
+
+    # --- Eq. (1) ----------------------------------------------------------------------------
+    def rates(
+        self,
+        speed: Any,
+        flight_path_angle: Any,
+        radius: Any,
+        mass: Any,
+        alpha: Any,
+        eta_ab: Any,
+        eta_r: Any,
+        mode: int,
+    ) -> StateRates:
+        """Right-hand side of Eq. (1a)-(1d).
+
+        Returns
+        -------
+        StateRates
+            (dV/dt, dgamma/dt, dr/dt, dm/dt) in m/s^2, rad/s, m/s, kg/s.
+        """
+        f = self.forces(speed, radius, alpha, eta_ab, eta_r, mode)
+        g = self.mu / radius**2
+        cos_g = xp.cos(flight_path_angle)
+        sin_g = xp.sin(flight_path_angle)
+        dv = (f.thrust * xp.cos(alpha) - f.drag) / mass - g * sin_g
+        dgamma = (f.lift + f.thrust * xp.sin(alpha)) / (mass * speed) - (
+            g - speed**2 / radius
+        ) * cos_g / speed
+        dr = speed * sin_g
+        dm = -f.mass_flow
+        return StateRates(dv, dgamma, dr, dm)
+
+    # --- energy-state coordinates (Eq. 8) -----------------------------------------------------
+    def specific_energy(self, speed: Any, radius: Any) -> Any:
+        """E = V^2/2 - mu/r, J/kg."""
+        return 0.5 * speed**2 - self.mu / radius
+
+    def speed_from_energy(self, energy: Any, radius: Any) -> Any:
+        """V(E, r) = sqrt(2 (E + mu/r)), m/s (the fast-manifold speed of Eqs. 17, 27, 29)."""
+        return xp.sqrt(2.0 * (energy + self.mu / radius))
+
+    def energy_rate(self, speed: Any, mass: Any, thrust: Any, drag: Any, alpha: Any) -> Any:
+        """dE/dt = V (T cos(alpha) - D) / m, W/kg (follows from Eqs. 1a and 1c)."""
+        return speed * (thrust * xp.cos(alpha) - drag) / mass
+
+    def level_flight_lift(self, energy: Any, mass: Any, radius: Any) -> Any:
+        """L_o = m (mu/r^2 - V^2/r) with V = V(E, r): lift for level flight, Eq. (10b), N."""
+        v = self.speed_from_energy(energy, radius)
+        return mass * (self.mu / radius**2 - v**2 / radius)
+
+    # --- constraint functions (Eqs. 5-7, 32) -------------------------------------------------
+    def load_factors(self, thrust: Any, lift: Any, drag: Any, alpha: Any, mass: Any) -> tuple:
+        """Axial and normal load factors in body axes, Eqs. (6a) and (6b), in g0.
+
+        With tan(delta) = L/D and R = sqrt(L^2 + D^2), R cos(alpha + delta) = D cos(alpha) -
+        L sin(alpha) and R sin(alpha + delta) = D sin(alpha) + L cos(alpha), which avoids the
+        angle delta (and its singularity at D = 0).
+        """
+        ca_, sa = xp.cos(alpha), xp.sin(alpha)
+        w = mass * self.g0
+        axial = (thrust - drag * ca_ + lift * sa) / w
+        normal = (drag * sa + lift * ca_) / w
+        return axial, normal
+
+    def heating_rate(self, speed: Any, radius: Any) -> Any:
+        """Stagnation-point convective heating Q = K sqrt(rho) V^3, W/m^2 (Eq. 7)."""
+        rho = self.atmosphere.density(radius - self.earth_radius)
+        return self.heating_constant * xp.sqrt(rho) * speed**3
+
+    def level_axial_load(
+        self, energy: Any, mass: Any, radius: Any, eta_ab: Any = 1.0, eta_r: Any = 0.0,
+        mode: int | None = None,
+    ) -> np.ndarray:
+        """Level axial load factor a_L = (T_max - D_level)/(m g0), Eq. (32) (numpy).
+
+        D_level is the drag at the level-flight lift L_o of Eq. (10b) at the same (E, m, r):
+        the angle of attack comes from inverting C_L(M, alpha) = L_o/(q S). ``mode=None``
+        takes the engine's preferred mode at each point. The thrust-axis component of lift
+        and drag at that alpha is included as in Eq. (6a).
+        """
+        speed = self.speed_from_energy(energy, radius)
+        fc = self.flight_condition(speed, radius)
+        if mode is None:
+            mode = self.vehicle.engine.preferred_mode(fc.mach, fc.altitude)
+        lift_needed = self.level_flight_lift(energy, mass, radius)
+        cl = lift_needed / (fc.dynamic_pressure * self.vehicle.reference_area)
+        alpha = self.vehicle.aero.alpha_from_lift_coefficient(fc.mach, cl)
+        modes = np.broadcast_to(np.asarray(mode), np.shape(speed))
+        thrust = np.zeros(np.broadcast(speed, modes).shape)
+        drag = np.zeros_like(thrust)
+        lift = np.zeros_like(thrust)
+        for k in range(len(self.vehicle.engine.modes)):
+            f = self.forces(speed, radius, alpha, eta_ab, eta_r, k)
+            sel = modes == k
+            thrust = np.where(sel, f.thrust, thrust)
+            drag = np.where(sel, f.drag, drag)
+            lift = np.where(sel, f.lift, lift)
+        axial, _ = self.load_factors(thrust, lift, drag, alpha, mass)
+        return axial
