@@ -1,0 +1,22 @@
+"""A small direct-collocation layer for optimal control on CasADi and IPOPT.
+
+It knows nothing of aerospace planes. Pose a problem as phases with states, controls,
+dynamics and constraints (:mod:`ssto_cli.ocp.problem`), pick a transcription
+(:mod:`ssto_cli.ocp.transcription`), and call :func:`solve`, which refines the mesh until the
+local error estimate is under a tolerance; then :func:`verify` re-integrates the result
+independently. See ``docs/ocp.md`` for a worked example.
+"""
+
+from ssto_cli.ocp.nlp import PhaseGuess, SolverOptions, TranscribedProblem, solve_nlp, transcribe
+from ssto_cli.ocp.problem import BoundaryConstraint, PathConstraint, Phase, PhaseEnds, Problem, Variable
+from ssto_cli.ocp.refine import refine_mesh, solve, uniform_mesh
+from ssto_cli.ocp.solution import PhaseSolution, Solution, Violation
+from ssto_cli.ocp.transcription import TRANSCRIPTIONS, HermiteSimpson, Transcription, Trapezoid
+from ssto_cli.ocp.verify import VerificationReport, mesh_errors, verify
+
+__all__ = [
+    "BoundaryConstraint", "HermiteSimpson", "PathConstraint", "Phase", "PhaseEnds", "PhaseGuess",
+    "PhaseSolution", "Problem", "Solution", "SolverOptions", "TRANSCRIPTIONS", "TranscribedProblem",
+    "Transcription", "Trapezoid", "Variable", "VerificationReport", "Violation", "mesh_errors",
+    "refine_mesh", "solve", "solve_nlp", "transcribe", "uniform_mesh", "verify",
+]

@@ -1,0 +1,381 @@
+"""Transcribe a :class:`~ssto_cli.ocp.problem.Problem` into an NLP and solve it with IPOPT.
+
+The NLP works with scaled variables: each state, control and phase duration is divided by
+its nominal scale, each defect by its state's scale and each path or boundary constraint by
+its own scale. Every row of the constraint vector is labelled (kind, name, phase, time), so
+that a failed solve can say which constraints are violated and where.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ssto_cli.ocp.problem import Phase, PhaseEnds, Problem
+from ssto_cli.ocp.solution import PhaseSolution, Solution, Violation
+from ssto_cli.ocp.transcription import Transcription
+
+__all__ = ["PhaseGuess", "SolverOptions", "TranscribedProblem", "transcribe", "solve_nlp"]
+
+
+@dataclass(frozen=True)
+class PhaseGuess:
+    """An initial guess for one phase, interpolated linearly onto the mesh.
+
+    Parameters
+    ----------
+    t
+        Times (n,), starting at the phase's start; the phase duration guess is t[-1] - t[0].
+    x
+        States (nx, n).
+    u
+        Controls (nu, n).
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+
+    @classmethod
+    def from_phase_solution(cls, ps: PhaseSolution, per_segment: int = 4) -> PhaseGuess:
+        """A guess sampled from a solved phase (for mesh refinement and continuation)."""
+        t, x, u = ps.sample(per_segment)
+        return cls(t, x, u)
+
+    def at(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """States and controls at times ``t`` (linear interpolation, held at the ends)."""
+        x = np.vstack([np.interp(t, self.t, row) for row in np.atleast_2d(self.x)])
+        u = np.vstack([np.interp(t, self.t, row) for row in np.atleast_2d(self.u)])
+        return x, u
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """IPOPT settings.
+
+    Parameters
+    ----------
+    tolerance
+        IPOPT's ``tol`` (on the scaled NLP).
+    constraint_tolerance
+        IPOPT's ``constr_viol_tol``.
+    max_iterations
+        IPOPT's ``max_iter``.
+    print_level
+        IPOPT's ``print_level`` (0 silent, 5 verbose).
+    extra
+        Further IPOPT options, passed through.
+    """
+
+    tolerance: float = 1e-8
+    constraint_tolerance: float = 1e-8
+    max_iterations: int = 3000
+    print_level: int = 0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def ipopt(self) -> dict[str, Any]:
+        """The ``ipopt.*`` option mapping."""
+        opts = {
+            "tol": self.tolerance,
+            "constr_viol_tol": self.constraint_tolerance,
+            "max_iter": self.max_iterations,
+            "print_level": self.print_level,
+            "sb": "yes",
+            "mu_strategy": "adaptive",
+        }
+        opts.update(self.extra)
+        return opts
+
+
+@dataclass
+class _Block:
+    kind: str
+    name: str
+    phase: int
+    start: int
+    stop: int
+    tau: np.ndarray
+    scale: float
+    units: str = ""
+
+
+@dataclass
+class _Layout:
+    x: slice
+    u: slice
+    t: int
+    nx: int
+    n_nodes: int
+    nu: int
+    n_controls: int
+
+
+class TranscribedProblem:
+    """A problem transcribed on given meshes: the NLP, its bounds and its labels.
+
+    Parameters
+    ----------
+    problem
+        The statement.
+    transcription
+        The scheme.
+    meshes
+        Node times normalized to [0, 1], one increasing array per phase (first 0, last 1).
+    """
+
+    def __init__(
+        self, problem: Problem, transcription: Transcription, meshes: list[np.ndarray]
+    ) -> None:
+        if len(meshes) != len(problem.phases):
+            raise ValueError("one mesh per phase is needed")
+        self.problem = problem
+        self.transcription = transcription
+        self.meshes = [np.asarray(m, float) for m in meshes]
+        for m in self.meshes:
+            if m[0] != 0.0 or m[-1] != 1.0 or np.any(np.diff(m) <= 0):
+                raise ValueError("a mesh must increase strictly from 0 to 1")
+        self.functions = [ph.functions() for ph in problem.phases]
+        self._build()
+
+    # -- construction ------------------------------------------------------------------------
+    def _build(self) -> None:
+        prob, tr = self.problem, self.transcription
+        layouts: list[_Layout] = []
+        n = 0
+        for ph, mesh in zip(prob.phases, self.meshes, strict=True):
+            nn = len(mesh)
+            nc = len(tr.control_tau(mesh))
+            xs = slice(n, n + ph.nx * nn)
+            n = xs.stop
+            us = slice(n, n + ph.nu * nc)
+            n = us.stop
+            layouts.append(_Layout(xs, us, n, ph.nx, nn, ph.nu, nc))
+            n += 1
+        self.layouts = layouts
+        z = ca.MX.sym("z", n)
+        self.z = z
+        lbz = np.full(n, -np.inf)
+        ubz = np.full(n, np.inf)
+        g_parts: list[Any] = []
+        lbg: list[np.ndarray] = []
+        ubg: list[np.ndarray] = []
+        blocks: list[_Block] = []
+        row = 0
+        ends: list[PhaseEnds] = []
+        t0: Any = 0.0
+        cost: Any = 0.0
+
+        def add(kind, name, p, expr, lo, hi, tau, scale, units=""):
+            nonlocal row
+            m = expr.numel()
+            g_parts.append(ca.vec(expr))
+            lbg.append(np.broadcast_to(np.asarray(lo, float), (m,)).copy())
+            ubg.append(np.broadcast_to(np.asarray(hi, float), (m,)).copy())
+            blocks.append(_Block(kind, name, p, row, row + m, np.asarray(tau, float), scale, units))
+            row += m
+
+        self._x_expr: list[Any] = []
+        self._u_expr: list[Any] = []
+        self._t_expr: list[Any] = []
+        for p, (ph, mesh, lay) in enumerate(zip(prob.phases, self.meshes, layouts, strict=True)):
+            sx = np.array([v.scale for v in ph.states])
+            su = np.array([v.scale for v in ph.controls])
+            xs = ca.reshape(z[lay.x], ph.nx, lay.n_nodes)
+            us = ca.reshape(z[lay.u], ph.nu, lay.n_controls)
+            x = xs * ca.repmat(ca.DM(sx), 1, lay.n_nodes)
+            u = us * ca.repmat(ca.DM(su), 1, lay.n_controls)
+            dur = z[lay.t] * ph.time_scale
+            self._x_expr.append(x)
+            self._u_expr.append(u)
+            self._t_expr.append(dur)
+            # simple bounds, scaled; column-major: state i at node k is index i + nx k
+            lo = np.repeat(np.array([v.lower for v in ph.states])[:, None], lay.n_nodes, 1)
+            hi = np.repeat(np.array([v.upper for v in ph.states])[:, None], lay.n_nodes, 1)
+            for name, (a, b) in ph.initial_bounds.items():
+                i = ph.state_names.index(name)
+                lo[i, 0], hi[i, 0] = max(a, lo[i, 0]), min(b, hi[i, 0])
+            for name, (a, b) in ph.final_bounds.items():
+                i = ph.state_names.index(name)
+                lo[i, -1], hi[i, -1] = max(a, lo[i, -1]), min(b, hi[i, -1])
+            lbz[lay.x] = (lo / sx[:, None]).ravel(order="F")
+            ubz[lay.x] = (hi / sx[:, None]).ravel(order="F")
+            ulo = np.array([v.lower for v in ph.controls]) / su
+            uhi = np.array([v.upper for v in ph.controls]) / su
+            lbz[lay.u] = np.tile(ulo, lay.n_controls)
+            ubz[lay.u] = np.tile(uhi, lay.n_controls)
+            lbz[lay.t] = ph.duration[0] / ph.time_scale
+            ubz[lay.t] = ph.duration[1] / ph.time_scale
+
+            ex = self.transcription.expressions(self.functions[p], x, u, dur, mesh, sx)
+            for i, v in enumerate(ph.states):
+                add("defect", v.name, p, ex.defects[i, :].T, 0.0, 0.0, mesh[:-1], v.scale, v.units)
+            if ph.path:
+                gfun = self.functions[p]["g"]
+                for xp_, up_, taus in ex.path_points:
+                    gv = gfun.map(xp_.shape[1])(xp_, up_)
+                    for j, c in enumerate(ph.path):
+                        add("path", c.name, p, gv[j, :].T / c.scale, c.lower / c.scale,
+                            c.upper / c.scale, taus, c.scale, c.units)
+            cost = cost + ex.running_cost
+            tf = t0 + dur
+            ends.append(PhaseEnds(x[:, 0], x[:, -1], t0, tf, ph.state_names))
+            t0 = tf
+        if prob.link_states:
+            for p in range(1, len(prob.phases)):
+                gap = (ends[p].x0 - ends[p - 1].xf) / ca.DM(
+                    [v.scale for v in prob.phases[p].states]
+                )
+                add("boundary", f"continuity {prob.phases[p - 1].name}->{prob.phases[p].name}",
+                    p, gap, 0.0, 0.0, np.zeros(gap.numel()), 1.0)
+        for bc in prob.boundary:
+            add("boundary", bc.name, len(prob.phases) - 1, ca.vec(bc.fn(ends)) / bc.scale,
+                bc.lower / bc.scale, bc.upper / bc.scale, np.array([np.nan]), bc.scale)
+        self.ends = ends
+        objective = (prob.objective(ends) + cost) / prob.objective_scale
+        self.nlp = {"x": z, "f": objective, "g": ca.vertcat(*g_parts)}
+        self.lbz, self.ubz = lbz, ubz
+        self.lbg = np.concatenate(lbg) if lbg else np.zeros(0)
+        self.ubg = np.concatenate(ubg) if ubg else np.zeros(0)
+        self.blocks = blocks
+        self._unpack = ca.Function(
+            "unpack", [z], [*self._x_expr, *self._u_expr, *self._t_expr]
+        )
+
+    # -- guesses and unpacking ---------------------------------------------------------------
+    def initial_point(self, guesses: list[PhaseGuess]) -> np.ndarray:
+        """Scaled NLP vector from one guess per phase."""
+        z0 = np.zeros(self.z.numel())
+        for ph, mesh, lay, g in zip(self.problem.phases, self.meshes, self.layouts, guesses,
+                                    strict=True):
+            dur = float(g.t[-1] - g.t[0])
+            sx = np.array([v.scale for v in ph.states])
+            su = np.array([v.scale for v in ph.controls])
+            xg, _ = g.at(g.t[0] + mesh * dur)
+            _, ug = g.at(g.t[0] + self.transcription.control_tau(mesh) * dur)
+            z0[lay.x] = (xg / sx[:, None]).ravel(order="F")
+            z0[lay.u] = (ug / su[:, None]).ravel(order="F")
+            z0[lay.t] = dur / ph.time_scale
+        return np.clip(z0, self.lbz, self.ubz)
+
+    def unpack(self, zval: np.ndarray) -> list[PhaseSolution]:
+        """Phase solutions from an NLP vector."""
+        out = self._unpack(zval)
+        n = len(self.problem.phases)
+        xs, us, ts = out[:n], out[n : 2 * n], out[2 * n :]
+        phases = []
+        t0 = 0.0
+        for p, ph in enumerate(self.problem.phases):
+            x = np.array(xs[p], float).reshape(ph.nx, -1)
+            u = np.array(us[p], float).reshape(ph.nu, -1)
+            dur = float(ts[p])
+            mesh = self.meshes[p]
+            f = np.array(self.functions[p]["f"].map(x.shape[1])(x, u[:, self._node_cols(mesh)]))
+            phases.append(
+                PhaseSolution(
+                    phase=ph,
+                    transcription=self.transcription,
+                    t=t0 + mesh * dur,
+                    x=x,
+                    xdot=np.asarray(f, float).reshape(ph.nx, -1),
+                    t_controls=t0 + self.transcription.control_tau(mesh) * dur,
+                    u=u,
+                )
+            )
+            t0 += dur
+        return phases
+
+    def _node_cols(self, mesh: np.ndarray) -> np.ndarray:
+        ct = self.transcription.control_tau(mesh)
+        return np.searchsorted(ct, mesh)
+
+    # -- diagnosis ---------------------------------------------------------------------------
+    def violations(self, g: np.ndarray, phases: list[PhaseSolution], tol: float) -> list[Violation]:
+        """The worst violation of each labelled constraint block, largest first."""
+        out: list[Violation] = []
+        for b in self.blocks:
+            gv = g[b.start : b.stop]
+            lo, hi = self.lbg[b.start : b.stop], self.ubg[b.start : b.stop]
+            over, under = gv - hi, lo - gv
+            v = np.maximum(over, under)
+            k = int(np.argmax(v))
+            if v[k] <= tol:
+                continue
+            side = "upper" if over[k] >= under[k] else "lower"
+            ph = phases[b.phase]
+            tau = b.tau[k % len(b.tau)] if len(b.tau) else np.nan
+            t = ph.t0 + tau * (ph.tf - ph.t0) if np.isfinite(tau) else np.nan
+            bound = hi[k] if side == "upper" else lo[k]
+            rel = v[k] / abs(bound) if bound not in (0.0,) and np.isfinite(bound) else v[k]
+            out.append(
+                Violation(b.kind, b.name, ph.phase.name, v[k] * b.scale, float(rel), float(t),
+                          b.units, side)
+            )
+        out.sort(key=lambda w: -w.relative)
+        return out
+
+
+def transcribe(
+    problem: Problem, transcription: Transcription, meshes: list[np.ndarray]
+) -> TranscribedProblem:
+    """Transcribe ``problem`` on ``meshes`` (one normalized node array per phase)."""
+    return TranscribedProblem(problem, transcription, meshes)
+
+
+def solve_nlp(
+    tp: TranscribedProblem,
+    z0: np.ndarray,
+    options: SolverOptions,
+    lam_g0: np.ndarray | None = None,
+    lam_x0: np.ndarray | None = None,
+) -> Solution:
+    """Solve a transcribed problem with IPOPT from the scaled point ``z0``.
+
+    With ``lam_g0``/``lam_x0`` (multipliers of an earlier solve on the same mesh) IPOPT is
+    warm-started.
+    """
+    ipopt = options.ipopt()
+    kwargs: dict[str, Any] = {}
+    if lam_g0 is not None and lam_x0 is not None:
+        ipopt.update(
+            warm_start_init_point="yes",
+            warm_start_bound_push=1e-9,
+            warm_start_mult_bound_push=1e-9,
+            warm_start_slack_bound_push=1e-9,
+            mu_init=1e-6,
+        )
+        kwargs.update(lam_g0=lam_g0, lam_x0=lam_x0)
+    solver = ca.nlpsol("ocp", "ipopt", tp.nlp, {"ipopt": ipopt, "print_time": False})
+    start = _time.perf_counter()
+    res = solver(x0=z0, lbx=tp.lbz, ubx=tp.ubz, lbg=tp.lbg, ubg=tp.ubg, **kwargs)
+    wall = _time.perf_counter() - start
+    stats = solver.stats()
+    zval = np.array(res["x"], float).ravel()
+    g = np.array(res["g"], float).ravel()
+    phases = tp.unpack(zval)
+    success = bool(stats.get("success", False))
+    status = str(stats.get("return_status", "unknown"))
+    viol = tp.violations(g, phases, tol=max(10 * options.constraint_tolerance, 1e-6))
+    if success:
+        message = f"IPOPT: {status} in {stats.get('iter_count', 0)} iterations"
+    else:
+        worst = "; ".join(v.describe() for v in viol[:3]) or "no constraint violated"
+        message = f"IPOPT failed ({status}); worst constraints: {worst}"
+    return Solution(
+        phases=phases,
+        success=success,
+        status=status,
+        message=message,
+        objective=float(res["f"]) * tp.problem.objective_scale,
+        iterations=int(stats.get("iter_count", 0)),
+        wall_time=wall,
+        meshes=[m.copy() for m in tp.meshes],
+        violations=viol,
+        z=zval,
+        lam_g=np.array(res["lam_g"], float).ravel(),
+        lam_x=np.array(res["lam_x"], float).ravel(),
+        stats={k: v for k, v in stats.items() if isinstance(v, (int, float, str, bool))},
+    )

@@ -1,0 +1,162 @@
+"""Solve with mesh refinement driven by the local error estimate."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from ssto_cli.ocp.nlp import PhaseGuess, SolverOptions, solve_nlp, transcribe
+from ssto_cli.ocp.problem import Problem
+from ssto_cli.ocp.solution import Solution
+from ssto_cli.ocp.transcription import TRANSCRIPTIONS, Transcription
+from ssto_cli.ocp.verify import mesh_errors
+
+__all__ = ["uniform_mesh", "refine_mesh", "solve"]
+
+
+def uniform_mesh(segments: int) -> np.ndarray:
+    """``segments`` equal segments on [0, 1]."""
+    if segments < 1:
+        raise ValueError("a mesh needs at least one segment")
+    return np.linspace(0.0, 1.0, segments + 1)
+
+
+def refine_mesh(mesh: np.ndarray, errors: np.ndarray, tolerance: float, order: int) -> np.ndarray:
+    """Split each segment whose error exceeds ``tolerance``.
+
+    A segment of error e is split into ceil((e/tol)^(1/(order+1))) equal parts, at least two
+    and at most five: the local error of a scheme of global order p falls as h^(p+1).
+    """
+    new = [mesh[0]]
+    for k, e in enumerate(errors):
+        a, b = mesh[k], mesh[k + 1]
+        if e > tolerance:
+            parts = int(np.clip(math.ceil((e / tolerance) ** (1.0 / (order + 1))), 2, 5))
+            new.extend(a + (b - a) * np.arange(1, parts) / parts)
+        new.append(b)
+    return np.asarray(new)
+
+
+def solve(
+    problem: Problem,
+    guesses: Sequence[PhaseGuess],
+    *,
+    transcription: str | Transcription = "hermite-simpson",
+    segments: int | Sequence[int] = 20,
+    meshes: Sequence[np.ndarray] | None = None,
+    tolerance: float = 1e-6,
+    max_refinements: int = 5,
+    max_nodes: int = 2000,
+    options: SolverOptions | None = None,
+    warm: Solution | None = None,
+) -> Solution:
+    """Solve an optimal-control problem by direct collocation with mesh refinement.
+
+    Parameters
+    ----------
+    problem
+        The statement.
+    guesses
+        One :class:`PhaseGuess` per phase.
+    transcription
+        ``"hermite-simpson"`` (default), ``"trapezoid"``, or a :class:`Transcription`.
+    segments
+        Segments of the first (uniform) mesh, one number for all phases or one per phase.
+    meshes
+        Explicit first meshes (normalized node times), instead of ``segments``.
+    tolerance
+        Target relative local error of every segment; refinement stops below it.
+    max_refinements
+        Refinement passes after the first solve (0: no refinement, but errors are measured).
+    max_nodes
+        Refinement stops before a mesh would exceed this many nodes in any phase.
+    options
+        IPOPT settings.
+    warm
+        A solution of the same problem on the same meshes to warm-start from (primal and
+        dual); ignored if the meshes differ.
+
+    Returns
+    -------
+    Solution
+        The last solve; ``history`` lists each pass (nodes, iterations, max error), and
+        ``success`` requires IPOPT's success and the error below ``tolerance``.
+
+    Examples
+    --------
+    The double integrator x'' = u from rest at 0 to rest at 1 in unit time, minimizing the
+    integral of u^2 / 2 (optimal u = 6 - 12 t, cost 6):
+
+    >>> import numpy as np
+    >>> from ssto_cli import ocp
+    >>> phase = ocp.Phase(
+    ...     "move",
+    ...     states=(ocp.Variable("x"), ocp.Variable("v")),
+    ...     controls=(ocp.Variable("u", scale=6.0),),
+    ...     dynamics=lambda x, u: [x[1], u[0]],
+    ...     duration=(1.0, 1.0),
+    ...     initial_bounds={"x": (0, 0), "v": (0, 0)},
+    ...     final_bounds={"x": (1, 1), "v": (0, 0)},
+    ...     lagrange=lambda x, u: 0.5 * u[0] ** 2,
+    ... )
+    >>> problem = ocp.Problem((phase,), objective=lambda ends: 0)
+    >>> guess = ocp.PhaseGuess(np.array([0.0, 1.0]), np.array([[0.0, 1.0], [0.0, 0.0]]),
+    ...                        np.zeros((1, 2)))
+    >>> sol = ocp.solve(problem, [guess], segments=10)
+    >>> round(sol.objective, 6)
+    6.0
+    """
+    tr = TRANSCRIPTIONS[transcription]() if isinstance(transcription, str) else transcription
+    options = options or SolverOptions()
+    if meshes is None:
+        segs = [segments] * len(problem.phases) if isinstance(segments, int) else list(segments)
+        meshes = [uniform_mesh(s) for s in segs]
+    meshes = [np.asarray(m, float) for m in meshes]
+    history: list[dict[str, float]] = []
+    total_iter, total_wall = 0, 0.0
+    current = list(guesses)
+    sol: Solution | None = None
+    for it in range(max_refinements + 1):
+        tp = transcribe(problem, tr, meshes)
+        if it == 0 and warm is not None and _same_meshes(warm.meshes, meshes):
+            sol = solve_nlp(tp, warm.z, options, warm.lam_g, warm.lam_x)
+        else:
+            sol = solve_nlp(tp, tp.initial_point(current), options)
+        total_iter += sol.iterations
+        total_wall += sol.wall_time
+        errors = [mesh_errors(ps) for ps in sol.phases]
+        max_err = float(max(e.max() for e in errors))
+        history.append({"pass": it, "nodes": float(sum(len(m) for m in meshes)),
+                        "iterations": float(sol.iterations), "max_error": max_err,
+                        "wall_time": sol.wall_time})
+        if not sol.success or max_err <= tolerance or it == max_refinements:
+            break
+        new = [refine_mesh(m, e, tolerance, tr.order) for m, e in zip(meshes, errors, strict=True)]
+        if max(len(m) for m in new) > max_nodes:
+            sol.message += f"; mesh refinement stopped at the {max_nodes}-node limit"
+            break
+        current = [PhaseGuess.from_phase_solution(ps) for ps in sol.phases]
+        meshes = new
+    assert sol is not None
+    sol.history = history
+    sol.iterations = total_iter
+    sol.wall_time = total_wall
+    final_err = history[-1]["max_error"]
+    sol.stats["max_mesh_error"] = final_err
+    if sol.success and final_err > tolerance:
+        sol.success = False
+        sol.message += (
+            f"; mesh error {final_err:.2e} still above the tolerance {tolerance:.1e} after "
+            f"{len(history) - 1} refinements"
+        )
+    elif sol.success:
+        sol.message += f"; mesh error {final_err:.2e} <= {tolerance:.1e} after {len(history)} pass(es)"
+    return sol
+
+
+def _same_meshes(a: Sequence[np.ndarray], b: Sequence[np.ndarray]) -> bool:
+    return len(a) == len(b) and all(
+        len(x) == len(y) and np.allclose(x, y) for x, y in zip(a, b, strict=True)
+    )

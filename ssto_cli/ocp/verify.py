@@ -1,0 +1,188 @@
+"""Checks of a solution that do not trust the transcription.
+
+:func:`mesh_errors`
+    The relative local error of each segment (Betts 2010, section 4.7.1): the integral over
+    the segment of |x~'(t) - f(x~(t), u~(t))|, with x~, u~ the transcription's own
+    interpolants, divided by (w_i + 1) where w_i is the largest scaled magnitude of state i and
+    its rate; the maximum over states. It drives mesh refinement.
+:func:`verify`
+    Re-integrates the dynamics with ``scipy.integrate.solve_ivp`` at tight tolerance under the
+    interpolated optimal controls, reports the largest state error (each state relative to its
+    scale), and samples the path constraints densely *between* the nodes to report the worst
+    violation by name, size and time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ssto_cli.ocp.problem import Problem
+from ssto_cli.ocp.solution import PhaseSolution, Solution, Violation
+
+__all__ = ["VerificationReport", "mesh_errors", "verify"]
+
+# 5-point Gauss-Legendre rule on [0, 1]
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(5)
+_GL_X = 0.5 * (_GL_X + 1.0)
+_GL_W = 0.5 * _GL_W
+
+
+def _phase_functions(ps: PhaseSolution):
+    return ps.phase.functions()
+
+
+def mesh_errors(ps: PhaseSolution) -> np.ndarray:
+    """Relative local error of each segment of a phase solution, (N,)."""
+    fns = _phase_functions(ps)
+    t = ps.t
+    h = np.diff(t)
+    tq = (t[:-1, None] + h[:, None] * _GL_X[None, :]).ravel()
+    x, u = ps.interpolate(tq)
+    xdot = ps.transcription.state_rate(ps.t, ps.x, ps.xdot, tq)
+    f = np.asarray(fns["f"].map(len(tq))(x, u), float)
+    scale = np.array([v.scale for v in ps.phase.states])[:, None]
+    resid = np.abs(xdot - f) / scale  # (nx, N*5)
+    integral = (resid.reshape(ps.phase.nx, len(h), len(_GL_W)) * _GL_W).sum(axis=2) * h
+    w = np.maximum(np.abs(ps.x).max(axis=1), (np.abs(ps.xdot) * (t[-1] - t[0])).max(axis=1))
+    w = w / scale[:, 0]
+    # the integral of a rate error is a state error; relative to (w + 1) as in Betts (4.159)
+    return (integral / (w[:, None] + 1.0)).max(axis=0)
+
+
+@dataclass
+class VerificationReport:
+    """What the independent re-integration found.
+
+    Attributes
+    ----------
+    max_state_error
+        Largest |x_simulated - x_collocated| / scale over all states and sample times.
+    worst_state
+        Name of the state where it occurs, and ``worst_state_time`` when.
+    max_state_error_abs
+        That error in the state's own units.
+    path_violations
+        Worst violation of each path constraint between the nodes (empty when none).
+    passed
+        ``max_state_error <= state_tolerance`` and every path violation within
+        ``path_tolerance``.
+    message
+        A sentence for the user.
+    """
+
+    max_state_error: float
+    worst_state: str
+    worst_state_time: float
+    max_state_error_abs: float
+    path_violations: list[Violation] = field(default_factory=list)
+    passed: bool = True
+    message: str = ""
+    max_path_violation: float = 0.0
+
+
+def _simulate_phase(ps: PhaseSolution, x0: np.ndarray, rtol: float, atol_scale: float):
+    fns = _phase_functions(ps)
+    f = fns["f"]
+    scale = np.array([v.scale for v in ps.phase.states])
+
+    def rhs(tt, xx):
+        _, uu = ps.interpolate(tt)
+        return np.asarray(f(xx, uu[:, 0]), float).ravel()
+
+    ts, xs = [], []
+    x = np.asarray(x0, float)
+    # segment by segment: the controls have kinks at the nodes
+    for k in range(len(ps.t) - 1):
+        a, b = ps.t[k], ps.t[k + 1]
+        if b <= a:
+            continue
+        te = a + (b - a) * np.array([0.25, 0.5, 0.75, 1.0])
+        sol = solve_ivp(rhs, (a, b), x, method="DOP853", t_eval=te, rtol=rtol,
+                        atol=atol_scale * scale)
+        if not sol.success:
+            break
+        ts.append(sol.t)
+        xs.append(sol.y)
+        x = sol.y[:, -1]
+    if not ts:
+        return np.array([ps.t0]), np.asarray(x0, float)[:, None]
+    return np.concatenate(ts), np.hstack(xs)
+
+
+def verify(
+    problem: Problem,
+    solution: Solution,
+    state_tolerance: float = 1e-3,
+    path_tolerance: float = 1e-3,
+    rtol: float = 1e-10,
+    samples_per_segment: int = 10,
+) -> VerificationReport:
+    """Re-integrate the optimal controls and sample the path constraints between nodes.
+
+    Parameters
+    ----------
+    problem
+        The statement (for the path constraints' bounds and names).
+    solution
+        A solution from :func:`ssto_cli.ocp.solve`.
+    state_tolerance
+        Largest acceptable state error, relative to each state's scale.
+    path_tolerance
+        Largest acceptable path-constraint violation between nodes, relative to the bound's
+        magnitude (or to the constraint's scale for a zero bound).
+    rtol
+        ``solve_ivp`` relative tolerance (absolute: ``rtol`` times each state's scale).
+    samples_per_segment
+        Points per segment at which the path constraints are sampled.
+    """
+    worst = (0.0, "", float("nan"), 0.0)
+    x0 = solution.phases[0].x[:, 0]
+    viols: list[Violation] = []
+    for p, ps in enumerate(solution.phases):
+        if p > 0 and not problem.link_states:
+            x0 = ps.x[:, 0]
+        t_sim, x_sim = _simulate_phase(ps, x0, rtol, rtol)
+        x_col, _ = ps.interpolate(t_sim)
+        scale = np.array([v.scale for v in ps.phase.states])[:, None]
+        err = np.abs(x_sim - x_col) / scale
+        i, k = np.unravel_index(int(np.argmax(err)), err.shape)
+        if err[i, k] > worst[0]:
+            worst = (float(err[i, k]), ps.phase.states[i].name, float(t_sim[k]),
+                     float(err[i, k] * scale[i, 0]))
+        x0 = x_sim[:, -1]
+        if ps.phase.path:
+            g = ps.phase.functions()["g"]
+            t, x, u = ps.sample(samples_per_segment)
+            gv = np.asarray(g.map(len(t))(x, u), float)
+            for j, c in enumerate(ps.phase.path):
+                over = gv[j] - c.upper
+                under = c.lower - gv[j]
+                v = np.maximum(over, under)
+                m = int(np.argmax(v))
+                bound = c.upper if over[m] >= under[m] else c.lower
+                denom = abs(bound) if bound != 0 and np.isfinite(bound) else c.scale
+                rel = v[m] / denom
+                if rel > 0:
+                    viols.append(Violation("path", c.name, ps.phase.name, float(v[m]), float(rel),
+                                           float(t[m]), c.units,
+                                           "upper" if over[m] >= under[m] else "lower"))
+    viols.sort(key=lambda w: -w.relative)
+    max_path = viols[0].relative if viols else 0.0
+    passed = worst[0] <= state_tolerance and max_path <= path_tolerance
+    parts = [
+        f"re-integrated state error {worst[0]:.2e} of scale (worst: {worst[1]} at t = "
+        f"{worst[2]:.4g} s)"
+    ]
+    if viols:
+        parts.append("between nodes: " + viols[0].describe())
+    else:
+        parts.append("no path constraint violated between nodes")
+    if not passed:
+        parts.append(
+            f"verification FAILED (tolerances: state {state_tolerance:g}, path {path_tolerance:g})"
+        )
+    return VerificationReport(worst[0], worst[1], worst[2], worst[3], viols, passed,
+                              "; ".join(parts), float(max_path))
