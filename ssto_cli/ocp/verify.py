@@ -165,7 +165,7 @@ def verify(
                 bound = c.upper if over[m] >= under[m] else c.lower
                 denom = abs(bound) if bound != 0 and np.isfinite(bound) else c.scale
                 rel = v[m] / denom
-                if rel > 0:
+                if rel > 1e-6:  # below that it is the NLP tolerance, not a violation
                     viols.append(Violation("path", c.name, ps.phase.name, float(v[m]), float(rel),
                                            float(t[m]), c.units,
                                            "upper" if over[m] >= under[m] else "lower"))
@@ -179,7 +179,7 @@ def verify(
     if viols:
         parts.append("between nodes: " + viols[0].describe())
     else:
-        parts.append("no path constraint violated between nodes")
+        parts.append("no path constraint violated between nodes (beyond 1e-6 relative)")
     if not passed:
         parts.append(
             f"verification FAILED (tolerances: state {state_tolerance:g}, path {path_tolerance:g})"

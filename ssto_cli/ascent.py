@@ -1,0 +1,353 @@
+"""The full-order minimum-fuel ascent (paper Eqs. 1-7) as an optimal-control problem.
+
+From the case's initial state (paper: M 3 on q = 2000 lbf/ft^2, W = 280,000 lbf, gamma = 0)
+to the edge of the sensible atmosphere (354,000 ft) on the insertion condition Eq. (3),
+maximizing the mass put into the circular orbit, Eq. (4). Path constraints: dynamic pressure
+(5), axial and normal load (6a, 6b), stagnation-point heating (7), each on or off per case.
+
+Formulation choices (also in docs/models.md):
+
+- **States** (V, gamma, h, m) with h = r - R_E the altitude: scaling r itself would leave the
+  altitude variations at 1e-3 of the variable.
+- **Controls** alpha in the case's limits, air-breathing throttle eta_ab and rocket throttle
+  eta_r in [0, 1].
+- **The air-breathing mode** is handled by phases: a ramjet phase followed by a scramjet
+  phase, each with its own engine model, linked by continuity of the state; the switch time
+  is free, so the optimizer places the single ramjet-to-scramjet switch (the paper's OTIS
+  trajectories have one). A phase may shrink to its minimum duration (1 s) if its mode does
+  not pay. The rocket throttle is free in both phases.
+- **Scaling**: every state, control, constraint and the objective carry a nominal scale
+  derived from the case (initial speed and mass, the limits themselves).
+- **Initial guess**: built automatically by marching along the dynamic-pressure boundary at
+  full throttle (the shape of the paper's q-only optimum), then a straight climb to the
+  insertion altitude; no guess files.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import brentq
+
+from ssto_cli import ocp, orbit
+from ssto_cli.case import Case
+from ssto_cli.dynamics import AscentModel
+
+__all__ = ["AscentProblem", "build_ascent", "initial_guess", "trajectory_arrays", "fuel_to_mach"]
+
+STATE_NAMES = ("speed", "flight_path_angle", "altitude", "mass")
+CONTROL_NAMES = ("alpha", "eta_ab", "eta_r")
+
+
+@dataclass(frozen=True)
+class AscentProblem:
+    """The ascent posed for :func:`ssto_cli.ocp.solve`.
+
+    Attributes
+    ----------
+    problem
+        The optimal-control statement (one phase per air-breathing mode).
+    modes
+        Engine mode index of each phase.
+    model
+        The equations of motion used.
+    case
+        The case it was built from.
+    """
+
+    problem: ocp.Problem
+    modes: tuple[int, ...]
+    model: AscentModel
+    case: Case
+
+
+def _constraint_functions(model: AscentModel, mode: int):
+    """Path-constraint quantities as functions of (x, u) in the ascent's state order."""
+    re = model.earth_radius
+
+    def unpack(x, u):
+        v, gam, h, m = x[0], x[1], x[2], x[3]
+        alpha, eta_ab, eta_r = u[0], u[1], u[2]
+        return v, gam, re + h, m, alpha, eta_ab, eta_r
+
+    def q(x, u):
+        v, _, r, *_ = unpack(x, u)
+        return model.flight_condition(v, r).dynamic_pressure
+
+    def loads(x, u):
+        v, _, r, m, alpha, eta_ab, eta_r = unpack(x, u)
+        f = model.forces(v, r, alpha, eta_ab, eta_r, mode)
+        return model.load_factors(f.thrust, f.lift, f.drag, alpha, m)
+
+    def heating(x, u):
+        v, _, r, *_ = unpack(x, u)
+        return model.heating_rate(v, r)
+
+    return unpack, q, loads, heating
+
+
+def build_ascent(case: Case, model: AscentModel) -> AscentProblem:
+    """Pose the minimum-fuel ascent of ``case`` on ``model``."""
+    ic, tg, cons = case.initial, case.target, case.constraints
+    re = model.earth_radius
+    r_edge = re + tg.atmosphere_edge
+    r_orbit = re + tg.orbit_altitude
+    v_orbit = float(orbit.circular_speed(r_orbit, model.mu))
+    isp_r = case.vehicle.rocket.specific_impulse
+    engine_modes = case.vehicle.engine.modes
+    m0 = ic.mass
+
+    states = (
+        ocp.Variable("speed", scale=v_orbit, lower=0.5 * ic.velocity, upper=1.2 * v_orbit,
+                     units="m/s"),
+        ocp.Variable("flight_path_angle", scale=0.1, lower=-math.radians(30),
+                     upper=math.radians(45), units="rad"),
+        ocp.Variable("altitude", scale=tg.atmosphere_edge / 3.0, lower=0.0,
+                     upper=tg.atmosphere_edge, units="m"),
+        ocp.Variable("mass", scale=m0, lower=0.05 * m0, upper=m0, units="kg"),
+    )
+    controls = (
+        ocp.Variable("alpha", scale=0.05, lower=case.controls.alpha_min,
+                     upper=case.controls.alpha_max, units="rad"),
+        ocp.Variable("eta_ab", scale=1.0, lower=0.0, upper=1.0),
+        ocp.Variable("eta_r", scale=1.0, lower=0.0, upper=1.0),
+    )
+    phases = []
+    modes = tuple(range(len(engine_modes)))
+    for k in modes:
+        unpack, q, loads, heating = _constraint_functions(model, k)
+
+        def dynamics(x, u, k=k, unpack=unpack):
+            v, gam, r, m, alpha, eta_ab, eta_r = unpack(x, u)
+            rates = model.rates(v, gam, r, m, alpha, eta_ab, eta_r, k)
+            return [rates.speed, rates.flight_path_angle, rates.radius, rates.mass]
+
+        path = []
+        if cons.dynamic_pressure.enabled:
+            lim = cons.dynamic_pressure.limit
+            path.append(ocp.PathConstraint("dynamic pressure", q, upper=lim, scale=lim, units="Pa"))
+        if cons.axial_load.enabled:
+            lim = cons.axial_load.limit
+            path.append(ocp.PathConstraint("axial load", lambda x, u, f=loads: f(x, u)[0],
+                                           lower=-lim, upper=lim, scale=lim, units="g0"))
+        if cons.normal_load.enabled:
+            lim = cons.normal_load.limit
+            path.append(ocp.PathConstraint("normal load", lambda x, u, f=loads: f(x, u)[1],
+                                           lower=-lim, upper=lim, scale=lim, units="g0"))
+        if cons.heating.enabled:
+            lim = cons.heating.limit
+            path.append(ocp.PathConstraint("heating", heating, upper=lim, scale=lim,
+                                           units="W/m^2"))
+        first, last = k == modes[0], k == modes[-1]
+        phases.append(
+            ocp.Phase(
+                name=engine_modes[k],
+                states=states,
+                controls=controls,
+                dynamics=dynamics,
+                path=tuple(path),
+                duration=(1.0, 3000.0),
+                initial_bounds=(
+                    {"speed": (ic.velocity,) * 2, "flight_path_angle": (ic.flight_path_angle,) * 2,
+                     "altitude": (ic.altitude,) * 2, "mass": (m0,) * 2}
+                    if first else {}
+                ),
+                final_bounds={"altitude": (tg.atmosphere_edge,) * 2} if last else {},
+                duration_scale=300.0,
+            )
+        )
+
+    def insertion(ends: list[ocp.PhaseEnds]) -> Any:
+        e = ends[-1]
+        return orbit.insertion_residual(e.final("speed"), e.final("flight_path_angle"),
+                                        r_edge, r_orbit, model.mu)
+
+    def objective(ends: list[ocp.PhaseEnds]) -> Any:
+        e = ends[-1]
+        return -orbit.mass_in_orbit(e.final("mass"), e.final("speed"),
+                                    e.final("flight_path_angle"), r_edge, r_orbit, isp_r,
+                                    model.mu, model.g0)
+
+    problem = ocp.Problem(
+        phases=tuple(phases),
+        objective=objective,
+        boundary=(ocp.BoundaryConstraint("insertion condition (3)", insertion, 0.0, 0.0, 1e-2),),
+        link_states=True,
+        objective_scale=0.1 * m0,
+    )
+    return AscentProblem(problem, modes, model, case)
+
+
+def _altitude_on_q(model: AscentModel, speed: float, q: float, lo: float, hi: float) -> float:
+    def f(h: float) -> float:
+        return float(model.flight_condition(speed, model.earth_radius + h).dynamic_pressure) - q
+
+    if f(lo) < 0:
+        return lo
+    if f(hi) > 0:
+        return hi
+    return brentq(f, lo, hi, xtol=1.0)
+
+
+def initial_guess(ap: AscentProblem, samples: int = 120) -> list[ocp.PhaseGuess]:
+    """March along the dynamic-pressure boundary at full air-breathing throttle, then climb.
+
+    The speed grid runs from the initial speed to the speed of ``target.final_mach`` on the
+    q boundary; time and mass come from integrating the level-flight acceleration
+    (T - D)/m and the propellant flow along it (forward Euler on the speed grid, floored at
+    0.3 m/s^2 so that the guess always advances). The ramjet phase ends where the engine's
+    preferred mode changes. The terminal climb to the edge is a straight line in altitude
+    and speed with the rocket on.
+    """
+    case, model = ap.case, ap.model
+    ic, tg = case.initial, case.target
+    q_ride = min(case.constraints.dynamic_pressure.limit, max(ic.dynamic_pressure, 1.0))
+    re = model.earth_radius
+    speeds = np.linspace(ic.velocity, 1.0, samples)  # placeholder, replaced below
+    # speed at the final Mach number on the q boundary (a depends weakly on altitude)
+    v_end = ic.velocity
+    for _ in range(3):
+        h_end = _altitude_on_q(model, v_end, q_ride, 0.0, tg.atmosphere_edge)
+        a_end = float(model.atmosphere.speed_of_sound(h_end))
+        v_end = tg.final_mach * a_end
+    speeds = np.linspace(ic.velocity, v_end, samples)
+    t, m = [0.0], [ic.mass]
+    hs, gam, alphas, modes = [], [], [], []
+    for i, v in enumerate(speeds):
+        h = ic.altitude if i == 0 else _altitude_on_q(model, v, q_ride, 0.0, tg.atmosphere_edge)
+        r = re + h
+        fc = model.flight_condition(v, r)
+        mode = int(np.asarray(case.vehicle.engine.preferred_mode(fc.mach, h)))
+        lift = float(model.level_flight_lift(model.specific_energy(v, r), m[-1], r))
+        cl = lift / (float(fc.dynamic_pressure) * case.vehicle.reference_area)
+        alpha = float(case.vehicle.aero.alpha_from_lift_coefficient(fc.mach, cl))
+        alpha = min(max(alpha, case.controls.alpha_min), case.controls.alpha_max)
+        f = model.forces(v, r, alpha, 1.0, 0.0, mode)
+        hs.append(h)
+        alphas.append(alpha)
+        modes.append(mode)
+        if i + 1 < len(speeds):
+            acc = max(float((f.thrust * np.cos(alpha) - f.drag) / m[-1]), 0.3)
+            dt = (speeds[i + 1] - v) / acc
+            t.append(t[-1] + dt)
+            m.append(max(m[-1] - float(f.mass_flow) * dt, 0.2 * ic.mass))
+    t_arr, h_arr, m_arr = np.array(t), np.array(hs), np.array(m)
+    dh = np.gradient(h_arr, t_arr)
+    gam = np.arcsin(np.clip(dh / speeds, -0.5, 0.5))
+    # terminal climb: straight to the edge with the rocket on
+    r_edge, r_orbit = re + tg.atmosphere_edge, re + tg.orbit_altitude
+    gamma_e = math.radians(2.0)
+    v_ins = float(orbit.insertion_speed(gamma_e, r_edge, r_orbit, model.mu))
+    n_climb = 20
+    t_climb = 2.0 * (tg.atmosphere_edge - h_arr[-1]) / (speeds[-1] + v_ins) / math.sin(
+        math.radians(6.0)
+    )
+    tc = t_arr[-1] + np.linspace(0.0, t_climb, n_climb + 1)[1:]
+    s = (tc - t_arr[-1]) / t_climb
+    vc = speeds[-1] + s * (v_ins - speeds[-1])
+    hc = h_arr[-1] + s * (tg.atmosphere_edge - h_arr[-1])
+    mdot_r = case.vehicle.rocket.max_thrust / (model.g0 * case.vehicle.rocket.specific_impulse)
+    mc = np.maximum(m_arr[-1] - mdot_r * (tc - t_arr[-1]), 0.3 * ic.mass)
+    gc = np.full(n_climb, math.radians(6.0))
+    t_all = np.concatenate([t_arr, tc])
+    x_all = np.vstack([np.concatenate([speeds, vc]), np.concatenate([gam, gc]),
+                       np.concatenate([h_arr, hc]), np.concatenate([m_arr, mc])])
+    u_all = np.vstack([np.concatenate([alphas, np.full(n_climb, case.controls.alpha_max / 2)]),
+                       np.ones(len(t_all)),
+                       np.concatenate([np.zeros(len(t_arr)), np.ones(n_climb)])])
+    # split at the first change of preferred mode (ramjet -> scramjet)
+    guesses = []
+    modes_arr = np.array(modes + [modes[-1]] * n_climb)
+    n_phases = len(ap.modes)
+    bounds = [0]
+    for k in range(1, n_phases):
+        idx = np.flatnonzero(modes_arr >= k)
+        split = int(idx[0]) if idx.size else len(t_all) - 2
+        split = min(max(split, bounds[-1] + 1), len(t_all) - 2)
+        if t_all[split] - t_all[bounds[-1]] < 2.0:  # keep the phase at least its minimum
+            split = int(np.searchsorted(t_all, t_all[bounds[-1]] + 2.0))
+        bounds.append(split)
+    bounds.append(len(t_all) - 1)
+    for k in range(n_phases):
+        a, b = bounds[k], bounds[k + 1]
+        sl = slice(a, b + 1)
+        guesses.append(ocp.PhaseGuess(t_all[sl] - t_all[a], x_all[:, sl], u_all[:, sl]))
+    return guesses
+
+
+def trajectory_arrays(ap: AscentProblem, solution: ocp.Solution, per_segment: int = 2) -> dict:
+    """The solved trajectory and its derived quantities, sampled on each phase's mesh.
+
+    Returns
+    -------
+    dict
+        name -> numpy array (SI): time, speed, flight_path_angle, altitude, mass, alpha,
+        eta_ab, eta_r, mode, mach, dynamic_pressure, axial_load, normal_load, heating_rate,
+        specific_energy, thrust, drag, lift and an ``active_*`` flag per enabled constraint
+        (within 0.5 % of its limit).
+    """
+    model, case = ap.model, ap.case
+    cols: dict[str, list[np.ndarray]] = {}
+    for p, ps in enumerate(solution.phases):
+        t, x, u = ps.sample(per_segment)
+        if p > 0:
+            t, x, u = t[1:], x[:, 1:], u[:, 1:]
+        v, gam, h, m = x
+        alpha, eta_ab, eta_r = u
+        r = model.earth_radius + h
+        mode = ap.modes[p]
+        fc = model.flight_condition(v, r)
+        f = model.forces(v, r, alpha, eta_ab, eta_r, mode)
+        axial, normal = model.load_factors(f.thrust, f.lift, f.drag, alpha, m)
+        values = {
+            "time": t, "speed": v, "flight_path_angle": gam, "altitude": h, "mass": m,
+            "alpha": alpha, "eta_ab": eta_ab, "eta_r": eta_r,
+            "mode": np.full(t.shape, mode, dtype=float), "mach": fc.mach,
+            "dynamic_pressure": fc.dynamic_pressure, "axial_load": axial, "normal_load": normal,
+            "heating_rate": model.heating_rate(v, r),
+            "specific_energy": model.specific_energy(v, r), "thrust": f.thrust,
+            "drag": f.drag, "lift": f.lift, "mass_flow": f.mass_flow,
+        }
+        for k, val in values.items():
+            cols.setdefault(k, []).append(np.broadcast_to(np.asarray(val, float), t.shape))
+    out = {k: np.concatenate(v) for k, v in cols.items()}
+    cons = case.constraints
+    for key, name, val in (
+        ("dynamic_pressure", "dynamic_pressure", out["dynamic_pressure"]),
+        ("axial_load", "axial_load", np.abs(out["axial_load"])),
+        ("normal_load", "normal_load", np.abs(out["normal_load"])),
+        ("heating", "heating_rate", out["heating_rate"]),
+    ):
+        c = getattr(cons, key)
+        if c.enabled:
+            out[f"active_{key}"] = (val >= 0.995 * c.limit).astype(float)
+    return out
+
+
+def fuel_to_mach(arrays: dict, mach: float) -> float:
+    """Propellant burned from the start until Mach ``mach`` is first reached, kg (nan if never).
+
+    Mach and mass are interpolated linearly between samples at the first crossing.
+    """
+    m_arr, mass = arrays["mach"], arrays["mass"]
+    idx = np.flatnonzero(m_arr >= mach)
+    if idx.size == 0:
+        return float("nan")
+    i = int(idx[0])
+    if i == 0:
+        return 0.0
+    w = (mach - m_arr[i - 1]) / (m_arr[i] - m_arr[i - 1])
+    return float(mass[0] - (mass[i - 1] + w * (mass[i] - mass[i - 1])))
+
+
+def symbolic_check(ap: AscentProblem) -> None:
+    """Build each phase's CasADi functions once (fails early on a model that is not symbolic)."""
+    for ph in ap.problem.phases:
+        fns = ph.functions()
+        x = ca.DM([1000.0, 0.0, 25_000.0, 1e5])
+        u = ca.DM([0.03, 1.0, 0.0])
+        fns["f"](x, u)
