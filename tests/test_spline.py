@@ -1,0 +1,250 @@
+"""B-splines in numpy and CasADi from one set of coefficients (ssto_cli.spline).
+
+What is proved here: a spline space of degree k reproduces polynomials of degree <= k exactly
+(de Boor, A Practical Guide to Splines, ch. IX), so interpolating or fitting a cubic must give
+it back everywhere, with exact derivatives; numpy and CasADi (SX, MX, expanded MX) agree to
+rounding; CasADi's column-major coefficient layout for 2-D splines matches an independent sum
+over the basis functions; arguments are clamped to the range.
+"""
+
+from __future__ import annotations
+
+import pickle
+
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.interpolate import BSpline
+
+from ssto_cli.spline import BSpline1D, BSpline2D
+
+RNG = np.random.default_rng(1976)
+
+
+def cubic(x):
+    return 0.5 - 1.2 * x + 0.7 * x**2 - 0.3 * x**3
+
+
+def dcubic(x):
+    return -1.2 + 1.4 * x - 0.9 * x**2
+
+
+def bicubic(x, y):
+    return 1.0 + x - 2.0 * y + 0.5 * x * y**2 - 0.25 * x**3 * y + 0.1 * y**3 + x**2 * y**3
+
+
+def bicubic_dx(x, y):
+    return 1.0 + 0.5 * y**2 - 0.75 * x**2 * y + 2.0 * x * y**3
+
+
+def bicubic_dxdy2(x, y):
+    return 1.0 + 12.0 * x * y
+
+
+def eval_symbolic(fn, sym, *values):
+    """Evaluate ``fn`` on symbols of type ``sym`` through a casadi.Function."""
+    args = [sym.sym(f"a{i}") for i in range(len(values))]
+    f = ca.Function("f", args, [fn(*args)])
+    return np.array([float(f(*v)) for v in zip(*values, strict=True)])
+
+
+@pytest.fixture(scope="module")
+def wiggly() -> BSpline1D:
+    """A cubic spline through irregular data on non-uniform abscissae."""
+    x = np.sort(np.concatenate([[0.0, 10.0], RNG.uniform(0.0, 10.0, 18)]))
+    return BSpline1D.interpolate(x, np.sin(x) + 0.1 * x**2)
+
+
+@pytest.fixture(scope="module")
+def surface() -> BSpline2D:
+    x = np.array([0.0, 0.4, 1.1, 1.5, 2.3, 3.0, 4.0])
+    y = np.array([-1.0, -0.2, 0.5, 1.0, 2.0])
+    z = np.sin(x)[:, None] * np.cos(y)[None, :] + 0.3 * x[:, None] * y[None, :]
+    return BSpline2D.interpolate(x, y, z)
+
+
+# --- 1-D ---------------------------------------------------------------------------------
+def test_interpolation_reproduces_the_data_at_the_nodes():
+    x = np.linspace(-3.0, 5.0, 13) ** 3 / 25.0
+    y = np.cos(x)
+    s = BSpline1D.interpolate(x, y)
+    np.testing.assert_allclose(s(x), y, rtol=0, atol=1e-13)
+    assert (s.x_min, s.x_max) == (x[0], x[-1])
+
+
+def test_cubics_are_reproduced_exactly_with_their_derivatives():
+    x = np.array([0.0, 0.3, 1.0, 1.2, 2.5, 3.1, 4.0])
+    s = BSpline1D.interpolate(x, cubic(x))
+    xs = np.linspace(0.0, 4.0, 101)
+    np.testing.assert_allclose(s(xs), cubic(xs), atol=1e-13)
+    np.testing.assert_allclose(s.derivative(1)(xs), dcubic(xs), atol=1e-12)
+    np.testing.assert_allclose(s.derivative(2)(xs), 1.4 - 1.8 * xs, atol=1e-12)
+    np.testing.assert_allclose(s.derivative(3)(xs), -1.8, atol=1e-12)
+
+
+def test_least_squares_fit_recovers_a_cubic_and_a_spline_of_its_own_space():
+    x = np.linspace(0.0, 4.0, 60)
+    knots = [0.7, 1.5, 2.2, 3.4]
+    s = BSpline1D.fit(x, cubic(x) + 0.0, knots)
+    np.testing.assert_allclose(s(x), cubic(x), atol=1e-12)
+    # Noise-free data from a spline with the same knots are fitted exactly.
+    t = np.concatenate([[0.0] * 4, knots, [4.0] * 4])
+    c = RNG.normal(size=t.size - 4)
+    target = BSpline(t, c, 3)
+    fitted = BSpline1D.fit(x, target(x), knots)
+    np.testing.assert_allclose(fitted.coeffs, c, atol=1e-10)
+
+
+@pytest.mark.parametrize("sym", [ca.SX, ca.MX], ids=["SX", "MX"])
+@pytest.mark.parametrize("order", [0, 1, 2])
+def test_numpy_and_casadi_agree(wiggly, sym, order):
+    s = wiggly.derivative(order)
+    x = RNG.uniform(s.x_min, s.x_max, 200)
+    reference = s(x)
+    symbolic = eval_symbolic(s, sym, x)
+    np.testing.assert_allclose(
+        symbolic, reference, rtol=1e-12, atol=1e-12 * np.abs(reference).max()
+    )
+
+
+def test_casadi_derivatives_are_the_derivative_splines(wiggly):
+    """jacobian and hessian through the call node equal derivative(1), derivative(2)."""
+    x = ca.SX.sym("x")
+    e = wiggly(x)
+    f = ca.Function("f", [x], [ca.jacobian(e, x), ca.hessian(e, x)[0]])
+    pts = RNG.uniform(wiggly.x_min, wiggly.x_max, 50)
+    d1 = np.array([float(f(p)[0]) for p in pts])
+    d2 = np.array([float(f(p)[1]) for p in pts])
+    np.testing.assert_allclose(d1, wiggly.derivative(1)(pts), rtol=1e-11, atol=1e-11)
+    np.testing.assert_allclose(d2, wiggly.derivative(2)(pts), rtol=1e-10, atol=1e-10)
+
+
+def test_derivative_matches_finite_differences(wiggly):
+    x = RNG.uniform(wiggly.x_min + 0.01, wiggly.x_max - 0.01, 50)
+    h = 1e-6
+    fd = (wiggly(x + h) - wiggly(x - h)) / (2 * h)
+    np.testing.assert_allclose(wiggly.derivative(1)(x), fd, rtol=1e-6, atol=1e-7)
+    d1 = wiggly.derivative(1)
+    fd2 = (d1(x + h) - d1(x - h)) / (2 * h)
+    np.testing.assert_allclose(wiggly.derivative(2)(x), fd2, rtol=1e-6, atol=1e-6)
+
+
+def test_expanded_mx_function_and_matrix_arguments(wiggly):
+    x = ca.MX.sym("x")
+    f = ca.Function("f", [x], [wiggly(x) ** 2])
+    g = f.expand()  # an MX graph with the spline must expand (the call node stays)
+    assert isinstance(g, ca.Function) and g.is_a("SXFunction")
+    assert float(g(2.5)) == pytest.approx(float(wiggly(2.5)) ** 2, rel=1e-14)
+    m = ca.SX.sym("m", 2, 3)
+    values = RNG.uniform(0.0, 10.0, (2, 3))
+    out = np.array(ca.Function("fm", [m], [wiggly(m)])(values))
+    np.testing.assert_allclose(out, wiggly(values), rtol=1e-13)
+    assert np.ndim(wiggly(2.5)) == 0 and isinstance(wiggly(2.5), float)
+
+
+def test_arguments_are_clamped_in_numpy_and_casadi(wiggly):
+    lo, hi = wiggly.x_min, wiggly.x_max
+    outside = np.array([lo - 5.0, lo - 1e-9, hi + 1e-9, hi + 100.0])
+    expected = np.array([wiggly(lo), wiggly(lo), wiggly(hi), wiggly(hi)])
+    np.testing.assert_array_equal(wiggly(outside), expected)
+    # casadi.bspline alone would return 0 out there.
+    np.testing.assert_allclose(eval_symbolic(wiggly, ca.SX, outside), expected, rtol=1e-13)
+    x = ca.SX.sym("x")
+    slope = ca.Function("d", [x], [ca.jacobian(wiggly(x), x)])
+    assert float(slope(hi + 1.0)) == 0.0 and float(slope(lo - 1.0)) == 0.0
+    # derivative() is the derivative spline at the clamped argument: the boundary slope.
+    assert wiggly.derivative(1)(hi + 1.0) == pytest.approx(wiggly.derivative(1)(hi))
+
+
+def test_invalid_splines_are_rejected():
+    with pytest.raises(ValueError, match="coefficients"):
+        BSpline1D(np.array([0, 0, 0, 0, 1, 1, 1, 1.0]), np.ones(5), 3, 0.0, 1.0)
+    with pytest.raises(ValueError, match="base interval"):
+        BSpline1D(np.array([0, 0, 0, 0, 1, 1, 1, 1.0]), np.ones(4), 3, 0.0, 2.0)
+    s = BSpline1D.interpolate(np.arange(5.0), np.arange(5.0) ** 2)
+    with pytest.raises(ValueError, match="order"):
+        s.derivative(4)
+
+
+def test_pickle_round_trip_rebuilds_the_casadi_function(wiggly):
+    x = ca.SX.sym("x")
+    wiggly(x)  # build and cache the CasADi function
+    clone = pickle.loads(pickle.dumps(wiggly))
+    assert clone(3.3) == wiggly(3.3)
+    assert float(ca.Function("f", [x], [clone(x)])(3.3)) == pytest.approx(wiggly(3.3), rel=1e-14)
+
+
+# --- 2-D ---------------------------------------------------------------------------------
+def test_2d_interpolation_reproduces_the_grid(surface):
+    x = np.array([0.0, 0.4, 1.1, 1.5, 2.3, 3.0, 4.0])
+    y = np.array([-1.0, -0.2, 0.5, 1.0, 2.0])
+    z = np.sin(x)[:, None] * np.cos(y)[None, :] + 0.3 * x[:, None] * y[None, :]
+    np.testing.assert_allclose(surface(x[:, None], y[None, :]), z, atol=1e-13)
+
+
+def test_2d_bicubics_are_reproduced_exactly_with_their_partials():
+    x = np.array([0.0, 0.5, 0.9, 1.7, 2.0, 2.6])
+    y = np.array([-1.0, -0.4, 0.1, 0.8, 1.5])
+    s = BSpline2D.interpolate(x, y, bicubic(x[:, None], y[None, :]))
+    xs = RNG.uniform(0.0, 2.6, 300)
+    ys = RNG.uniform(-1.0, 1.5, 300)
+    np.testing.assert_allclose(s(xs, ys), bicubic(xs, ys), atol=1e-12)
+    np.testing.assert_allclose(s.partial(1, 0)(xs, ys), bicubic_dx(xs, ys), atol=1e-11)
+    np.testing.assert_allclose(s.partial(1, 2)(xs, ys), bicubic_dxdy2(xs, ys), atol=1e-10)
+
+
+def test_2d_casadi_layout_is_column_major_over_the_basis(surface):
+    """CasADi's value equals sum_ij c_ij B_i(x) B_j(y) computed from scipy's 1-D bases."""
+    xs = RNG.uniform(surface.x_min, surface.x_max, 40)
+    ys = RNG.uniform(surface.y_min, surface.y_max, 40)
+    bx = BSpline.design_matrix(xs, surface.knots_x, surface.degree_x).toarray()
+    by = BSpline.design_matrix(ys, surface.knots_y, surface.degree_y).toarray()
+    basis_sum = np.einsum("pi,ij,pj->p", bx, surface.coeffs, by)
+    symbolic = eval_symbolic(surface, ca.MX, xs, ys)
+    np.testing.assert_allclose(symbolic, basis_sum, rtol=1e-12, atol=1e-13)
+    # A non-square coefficient matrix: a row-major layout would fail the check above.
+    assert surface.coeffs.shape[0] != surface.coeffs.shape[1]
+
+
+@pytest.mark.parametrize("sym", [ca.SX, ca.MX], ids=["SX", "MX"])
+@pytest.mark.parametrize("orders", [(0, 0), (1, 0), (0, 1), (2, 1)])
+def test_2d_numpy_and_casadi_agree(surface, sym, orders):
+    s = surface.partial(*orders)
+    xs = RNG.uniform(s.x_min, s.x_max, 100)
+    ys = RNG.uniform(s.y_min, s.y_max, 100)
+    reference = s(xs, ys)
+    symbolic = eval_symbolic(s, sym, xs, ys)
+    np.testing.assert_allclose(
+        symbolic, reference, rtol=1e-12, atol=1e-12 * np.abs(reference).max()
+    )
+
+
+def test_2d_partials_match_finite_differences_and_casadi_jacobians(surface):
+    xs = RNG.uniform(0.1, 3.9, 30)
+    ys = RNG.uniform(-0.9, 1.9, 30)
+    h = 1e-6
+    fdx = (surface(xs + h, ys) - surface(xs - h, ys)) / (2 * h)
+    fdy = (surface(xs, ys + h) - surface(xs, ys - h)) / (2 * h)
+    np.testing.assert_allclose(surface.partial(1, 0)(xs, ys), fdx, rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(surface.partial(0, 1)(xs, ys), fdy, rtol=1e-6, atol=1e-7)
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    e = surface(x, y)
+    hess, grad = ca.hessian(e, ca.vertcat(x, y))
+    f = ca.Function("f", [x, y], [grad, hess])
+    for px, py in zip(xs[:5], ys[:5], strict=True):
+        g, hm = (np.array(v) for v in f(px, py))
+        np.testing.assert_allclose(
+            g.ravel(), [surface.partial(1, 0)(px, py), surface.partial(0, 1)(px, py)], rtol=1e-11
+        )
+        np.testing.assert_allclose(hm[0, 1], surface.partial(1, 1)(px, py), rtol=1e-10)
+        np.testing.assert_allclose(hm[1, 1], surface.partial(0, 2)(px, py), rtol=1e-10)
+
+
+def test_2d_clamping_and_broadcasting(surface):
+    assert surface(-3.0, 0.5) == surface(surface.x_min, 0.5)
+    assert surface(1.0, 9.0) == surface(1.0, surface.y_max)
+    x = ca.MX.sym("x")
+    f = ca.Function("f", [x], [surface(x, 7.0)])
+    assert float(f(10.0)) == pytest.approx(surface(surface.x_max, surface.y_max), rel=1e-13)
+    grid = surface(np.linspace(0, 4, 5)[:, None], np.linspace(-1, 2, 3)[None, :])
+    assert grid.shape == (5, 3)
