@@ -72,6 +72,12 @@ DIMENSIONS: Final[dict[str, Dimension]] = {
         Dimension("angular_rate", "1 / [time]", "rad/s", "rad/s", "0.103 rad/s"),
         Dimension("frequency", "1 / [time]", "Hz", "Hz", "10 Hz"),
         Dimension("area", "[length] ** 2", "m**2", "ft**2", "6000 ft**2"),
+        Dimension("temperature", "[temperature]", "K", "K", "1500 K"),
+        Dimension("specific_energy", "[length] ** 2 / [time] ** 2", "J/kg", "J/kg", "120 MJ/kg"),
+        Dimension(
+            "specific_heat", "[length] ** 2 / [time] ** 2 / [temperature]", "J/kg/K", "J/kg/K",
+            "1090 J/kg/K",
+        ),
     )
 }
 
