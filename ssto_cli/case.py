@@ -242,6 +242,8 @@ class Numerics:
         Mesh-refinement target: largest relative error of the state between nodes.
     max_iterations
         IPOPT iteration limit per solve.
+    max_refinements
+        Largest number of mesh-refinement passes after the first solve.
     transcription
         The collocation scheme.
     """
@@ -249,6 +251,7 @@ class Numerics:
     mesh_nodes: int
     tolerance: float
     max_iterations: int
+    max_refinements: int
     transcription: Transcription
 
 

@@ -1,0 +1,312 @@
+"""The ``ssto`` command: a Typer application over the package.
+
+The command-line contract (commands, exit codes, streams, JSON keys) is in ``docs/cli.md``.
+Tables and JSON go to stdout; progress, logs and warnings to stderr. Exit codes: 0 success;
+1 the solver or simulation fell short of its success criteria (the result is still written,
+marked failed); 2 bad input (a message naming the file and field on stderr, no traceback,
+nothing written); 3 an internal error (a bug: the traceback is printed).
+
+Commands that run something reuse three helpers: :func:`load_case_or_exit`,
+:func:`default_output_path` and :func:`write_result_and_exit`.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+import traceback
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, NoReturn
+
+import typer
+
+from ssto_cli import __version__
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+    from ssto_cli.io.cases import LoadedCase
+    from ssto_cli.io.results import Result
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_FELL_SHORT",
+    "EXIT_INTERNAL_ERROR",
+    "EXIT_OK",
+    "app",
+    "default_output_path",
+    "fail",
+    "info",
+    "load_case_or_exit",
+    "main",
+    "write_result_and_exit",
+]
+
+EXIT_OK = 0
+"""The run met its success criteria."""
+EXIT_FELL_SHORT = 1
+"""The solver or the simulation fell short; the result is written and marked failed."""
+EXIT_BAD_INPUT = 2
+"""Bad input: a message names the file and field; nothing is written."""
+EXIT_INTERNAL_ERROR = 3
+"""An unexpected exception (a bug): the traceback is printed."""
+
+RUNS_DIR = Path("runs")
+"""Where a run writes when no ``--out`` is given (relative to the working directory)."""
+
+_HELP = """\
+Minimum-fuel ascent and guidance of an air-breathing single-stage-to-orbit vehicle.
+
+Implements "Aerospace Plane Guidance Using Time-Scale Decomposition and Feedback
+Linearization": the full-order minimum-fuel ascent from Mach 3 to orbit (direct
+collocation), the reduced-order solution on the slow manifold, and composite guidance with
+feedback-linearized fast controllers that track the dynamic-pressure, axial-load and heating
+limits.
+
+A run is described by a case file (YAML; the paper's case is configs/paper.yaml; every
+dimensional value carries its unit, e.g. "2000 lbf/ft**2"). Check one with
+'ssto validate configs/paper.yaml'. A run writes one HDF5 result file; read it back with
+'ssto show RESULT.h5' (or '--json' for scripts).
+
+Exit codes: 0 success; 1 the solver or simulation fell short of its success criteria (the
+result is still written, marked failed); 2 bad input (the message names the file and the
+field; nothing is written); 3 internal error (a bug; a traceback is printed).
+
+Tables and JSON go to stdout; progress and warnings go to stderr.
+"""
+
+app = typer.Typer(
+    name="ssto",
+    help=_HELP,
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+
+# --- helpers for every command --------------------------------------------------------------
+def info(message: str, *, quiet: bool = False) -> None:
+    """Write a progress or log line to stderr (nothing when ``quiet``)."""
+    if not quiet:
+        typer.echo(message, err=True)
+
+
+def fail(message: str, code: int = EXIT_BAD_INPUT) -> NoReturn:
+    """Print ``ssto: error: ...`` lines to stderr and exit with ``code`` (2: bad input)."""
+    for line in str(message).splitlines() or [""]:
+        typer.echo(f"ssto: error: {line}", err=True)
+    raise typer.Exit(code)
+
+
+def load_case_or_exit(path: Path) -> LoadedCase:
+    """Load and resolve a case file, or report every problem and exit with code 2.
+
+    Parameters
+    ----------
+    path
+        The case file given on the command line.
+
+    Returns
+    -------
+    ssto_cli.io.cases.LoadedCase
+        Verbatim text, SHA-256, checked configuration and SI domain case.
+    """
+    from ssto_cli.io.cases import CaseError, load_case
+
+    try:
+        return load_case(path)
+    except CaseError as exc:
+        fail(str(exc))
+
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
+
+
+def default_output_path(
+    kind: str,
+    case_name: str,
+    runs_dir: Path | None = None,
+    now: datetime | None = None,
+) -> Path:
+    """Name the result file of a run given no ``--out``.
+
+    The name says what the run is: ``runs/<kind>-<case>-<UTC time>.h5``, for example
+    ``runs/optimize-paper-20240501T120000Z.h5``. If that file exists, ``-2``, ``-3``, ... is
+    appended, so an earlier run is never overwritten (and :func:`write_result_and_exit` writes
+    without replacing, should another run take the name first).
+
+    Parameters
+    ----------
+    kind
+        The command (``optimize``, ``reduce``, ``guide``).
+    case_name
+        The case's name.
+    runs_dir
+        The directory; :data:`RUNS_DIR` by default.
+    now
+        The time to stamp; the current UTC time by default.
+
+    Returns
+    -------
+    Path
+        A path that did not exist when it was chosen.
+    """
+    directory = RUNS_DIR if runs_dir is None else Path(runs_dir)
+    stamp = (now or datetime.now(UTC)).astimezone(UTC).strftime("%Y%m%dT%H%M%SZ")
+    stem = f"{_UNSAFE.sub('_', kind)}-{_UNSAFE.sub('_', case_name)}-{stamp}"
+    candidate = directory / f"{stem}.h5"
+    counter = 2
+    while candidate.exists():
+        candidate = directory / f"{stem}-{counter}.h5"
+        counter += 1
+    return candidate
+
+
+def write_result_and_exit(
+    result: Result,
+    out: Path | None,
+    *,
+    case_name: str,
+    quiet: bool = False,
+    runs_dir: Path | None = None,
+) -> NoReturn:
+    """Write a run's result and exit: 0 if it succeeded, 1 if it fell short.
+
+    With ``out`` the file is written there (an existing file is replaced: it was asked for).
+    Without, it goes to :func:`default_output_path` and never replaces a file. The path is
+    reported on stderr; a failed run's message too.
+
+    Parameters
+    ----------
+    result
+        The run's result (its ``success`` decides the exit code).
+    out
+        ``--out`` as given, or None.
+    case_name
+        For the default name.
+    quiet
+        Suppress the report on stderr (errors are still printed).
+    runs_dir
+        Directory for the default name (:data:`RUNS_DIR` by default).
+    """
+    from ssto_cli.io.results import write_result
+
+    try:
+        if out is not None:
+            if not out.parent.is_dir():
+                fail(f"{out}: the directory {out.parent} does not exist; expected --out to name a "
+                     "file in an existing directory")
+            path = write_result(out, result, overwrite=True)
+        else:
+            directory = RUNS_DIR if runs_dir is None else Path(runs_dir)
+            directory.mkdir(parents=True, exist_ok=True)
+            while True:
+                try:
+                    path = write_result(default_output_path(result.kind, case_name, directory),
+                                        result, overwrite=False)
+                    break
+                except FileExistsError:
+                    continue
+    except OSError as exc:
+        target = out if out is not None else (RUNS_DIR if runs_dir is None else runs_dir)
+        fail(f"{target}: cannot write the result file ({exc.strerror or exc})")
+    if result.success:
+        info(f"wrote {path}", quiet=quiet)
+        raise typer.Exit(EXIT_OK)
+    typer.echo(f"ssto: {result.kind} fell short: {result.message}", err=True)
+    info(f"wrote {path} (marked failed)", quiet=quiet)
+    raise typer.Exit(EXIT_FELL_SHORT)
+
+
+def _stdout_console() -> Console:
+    from rich.console import Console
+
+    return Console(soft_wrap=False, highlight=False)
+
+
+# --- commands -------------------------------------------------------------------------------
+def _version_callback(value: bool) -> None:
+    if value:
+        typer.echo(f"ssto-cli {__version__}")
+        raise typer.Exit(EXIT_OK)
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version_callback, is_eager=True,
+                     help="Print the version and exit."),
+    ] = False,
+) -> None:
+    pass
+
+
+@app.command()
+def validate(
+    case: Annotated[Path, typer.Argument(metavar="CASE.yaml", help="The case file to check.",
+                                         show_default=False)],
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="Print nothing; only the exit code tells.")
+    ] = False,
+) -> None:
+    """Check a case file and print the resolved case (SI and the paper's units).
+
+    Every problem is reported with the file and the field (exit code 2). The table shows, for
+    example, the initial altitude implied by the initial dynamic pressure and Mach number.
+    """
+    loaded = load_case_or_exit(case)
+    if quiet:
+        return
+    from ssto_cli.report.tables import case_table
+
+    console = _stdout_console()
+    console.print(case_table(loaded.case, source=str(case)))
+    info(f"{case}: valid case (sha256 {loaded.sha256[:16]}...)")
+
+
+@app.command()
+def show(
+    result_file: Annotated[Path, typer.Argument(metavar="RESULT.h5", show_default=False,
+                                                help="A result file written by a run.")],
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print one JSON object (SI values) and nothing else.")
+    ] = False,
+) -> None:
+    """Summarize a result file: outcome, case, key figures, trajectory arrays."""
+    from ssto_cli.io.results import ResultFileError, read_result, summary_json
+
+    try:
+        result = read_result(result_file)
+    except ResultFileError as exc:
+        fail(str(exc))
+    if as_json:
+        typer.echo(json.dumps(summary_json(result, result_file), allow_nan=False))
+        return
+    from ssto_cli.report.tables import result_table, trajectory_table
+
+    console = _stdout_console()
+    console.print(result_table(result, source=str(result_file)))
+    if result.arrays:
+        console.print(trajectory_table(result.arrays))
+    for name, group in result.groups.items():
+        console.print(trajectory_table(group, title=name))
+
+
+def main() -> None:
+    """Run the ``ssto`` command (the console-script entry point).
+
+    An unexpected exception is a bug, not a run that fell short: its traceback is printed and
+    the exit code is :data:`EXIT_INTERNAL_ERROR` (3), so that a script never takes a crash
+    for exit code 1 ("result written, marked failed").
+    """
+    try:
+        app(prog_name="ssto")
+    except Exception:  # noqa: BLE001 - the last line of defence, reported in full
+        traceback.print_exc()
+        typer.echo("ssto: internal error (a bug): please report the traceback above", err=True)
+        sys.exit(EXIT_INTERNAL_ERROR)

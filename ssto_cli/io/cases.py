@@ -1,0 +1,248 @@
+"""Reading a case file: YAML text -> checked :class:`CaseConfig` -> SI :class:`Case`.
+
+The file is read as UTF-8 text and kept verbatim with its SHA-256, so a result file can carry
+exactly the case that produced it. YAML is parsed with PyYAML's safe loader (no Python object
+tags); the one addition is that a key given twice in the same mapping is an error, since the
+plain loader silently keeps the last one (a limit stated twice would then be half-ignored).
+
+Every problem is raised as :class:`CaseError`, whose message names the file, the dotted field
+(``constraints.heating.limit``) and what was expected, one line per problem.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from ssto_cli.case import Case
+from ssto_cli.io.schema import CaseConfig, CaseFieldError, validation_problems
+
+__all__ = ["CaseError", "LoadedCase", "load_case", "parse_case_text", "read_yaml_mapping"]
+
+
+class CaseError(Exception):
+    """A case (or a file it refers to) that cannot be used, with every problem named.
+
+    Parameters
+    ----------
+    path
+        The file with the problems.
+    problems
+        ``(field, message)`` pairs; ``field`` is a dotted path, or ``""`` for the file as a
+        whole.
+    """
+
+    def __init__(self, path: Path | str, problems: list[tuple[str, str]]) -> None:
+        self.path = Path(path)
+        self.problems = problems
+        super().__init__(self.__str__())
+
+    def __str__(self) -> str:
+        lines = []
+        for field, message in self.problems or [("", "is not a usable case")]:
+            where = f"{self.path}: {field}" if field else f"{self.path}"
+            lines.append(f"{where}: {message}")
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class LoadedCase:
+    """A case file as read: its text, hash, checked configuration and SI form.
+
+    Parameters
+    ----------
+    path
+        The case file.
+    text
+        The file's text, verbatim.
+    sha256
+        Hex SHA-256 of the file's bytes.
+    config
+        The checked configuration (dimensional values already in SI).
+    case
+        The domain form used by the solvers.
+    """
+
+    path: Path
+    text: str
+    sha256: str
+    config: CaseConfig
+    case: Case
+
+    @property
+    def name(self) -> str:
+        """The case's name (its ``name`` key, or the file's stem)."""
+        return self.case.name
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing a key repeated within one mapping."""
+
+
+def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> Any:
+    loader.flatten_mapping(node)
+    seen: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            hash(key)
+        except TypeError:
+            continue
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                "while reading a mapping", node.start_mark,
+                f"the key {key!r} appears twice (first on line {seen[key] + 1}); expected each "
+                "key once per mapping",
+                key_node.start_mark,
+            )
+        seen[key] = key_node.start_mark.line
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping  # type: ignore[arg-type]
+)
+
+
+def _read_text(path: Path) -> tuple[str, str]:
+    """Return the text and SHA-256 of ``path``, or raise :class:`CaseError`."""
+    if not path.exists():
+        raise CaseError(path, [("", "no such file; expected a case file (YAML)")])
+    if path.is_dir():
+        raise CaseError(path, [("", "is a directory; expected a case file (YAML)")])
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise CaseError(path, [("", f"cannot be read ({exc.strerror or exc})")]) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise CaseError(
+            path, [("", f"is not UTF-8 text (byte {exc.start}); expected a YAML case file")]
+        ) from None
+    return text, hashlib.sha256(raw).hexdigest()
+
+
+def _yaml_message(exc: yaml.MarkedYAMLError) -> str:
+    """Describe a YAML error by line and column (1-based), with its context."""
+
+    def at(mark: Any) -> str:
+        return f"line {mark.line + 1}, column {mark.column + 1}"
+
+    mark = exc.problem_mark or exc.context_mark
+    problem = exc.problem or exc.context or "invalid YAML"
+    lead = "YAML error" if isinstance(exc, yaml.constructor.ConstructorError) else (
+        "YAML does not parse"
+    )
+    text = f"{lead} at {at(mark)}: {problem}" if mark else f"{lead}: {problem}"
+    if exc.context and exc.context_mark is not None and exc.problem_mark is not None and (
+        exc.context_mark.line != exc.problem_mark.line
+    ):
+        text += f" ({exc.context} started at {at(exc.context_mark)})"
+    return text
+
+
+def read_yaml_mapping(text: str, path: Path | str) -> dict[str, Any]:
+    """Parse YAML text whose top level must be a mapping.
+
+    Parameters
+    ----------
+    text
+        The YAML text.
+    path
+        The file it came from, for messages.
+
+    Returns
+    -------
+    dict
+        The parsed mapping.
+
+    Raises
+    ------
+    CaseError
+        When the text does not parse (the message gives the line and column), is empty, or
+        its top level is not a mapping.
+    """
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as exc:
+        raise CaseError(path, [("", _yaml_message(exc))]) from None
+    except yaml.YAMLError as exc:
+        raise CaseError(path, [("", f"YAML does not parse: {exc}")]) from None
+    if data is None:
+        raise CaseError(path, [("", "the file is empty; expected a mapping of sections")])
+    if not isinstance(data, dict):
+        raise CaseError(
+            path,
+            [("", f"the top level is a {type(data).__name__}; expected a mapping of sections "
+                  "(vehicle:, initial:, constraints:, ...)")],
+        )
+    bad_keys = [k for k in data if not isinstance(k, str)]
+    if bad_keys:
+        raise CaseError(path, [(str(bad_keys[0]), "expected a section name (text)")])
+    return data
+
+
+def parse_case_text(text: str, path: Path | str) -> tuple[CaseConfig, Case]:
+    """Check case text and resolve it.
+
+    Parameters
+    ----------
+    text
+        YAML text of a case.
+    path
+        Where it lives: relative vehicle paths and the default name come from it.
+
+    Returns
+    -------
+    tuple
+        The checked :class:`CaseConfig` and the domain :class:`Case`.
+
+    Raises
+    ------
+    CaseError
+        For every kind of problem, with the file and fields named.
+    """
+    path = Path(path)
+    data = read_yaml_mapping(text, path)
+    try:
+        config = CaseConfig.model_validate(data)
+    except ValidationError as exc:
+        raise CaseError(path, validation_problems(exc, CaseConfig)) from None
+    try:
+        case = config.to_domain(path)
+    except CaseFieldError as exc:
+        raise CaseError(exc.file or path, exc.problems) from None
+    return config, case
+
+
+def load_case(path: Path | str) -> LoadedCase:
+    """Read, check and resolve a case file.
+
+    Parameters
+    ----------
+    path
+        The case file (YAML).
+
+    Returns
+    -------
+    LoadedCase
+        Text, hash, configuration and domain case.
+
+    Raises
+    ------
+    CaseError
+        When the file is missing or unreadable, the YAML does not parse, the top level is not
+        a mapping, a key is unknown, a value has the wrong dimension or no unit, a limit is
+        not a positive finite value, the atmosphere cannot meet the initial condition, the
+        vehicle file is missing or wrong, or a resource setting is absurd.
+    """
+    path = Path(path)
+    text, sha256 = _read_text(path)
+    config, case = parse_case_text(text, path)
+    return LoadedCase(path=path, text=text, sha256=sha256, config=config, case=case)

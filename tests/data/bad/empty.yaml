@@ -1,0 +1,1 @@
+# Bad input: an empty file (only this comment).

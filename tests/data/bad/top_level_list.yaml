@@ -1,0 +1,3 @@
+# Bad input: the top level is a list, not a mapping of sections.
+- vehicle
+- initial
