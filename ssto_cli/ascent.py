@@ -102,17 +102,33 @@ def build_ascent(case: Case, model: AscentModel) -> AscentProblem:
     m0 = ic.mass
 
     states = (
-        ocp.Variable("speed", scale=v_orbit, lower=0.5 * ic.velocity, upper=1.2 * v_orbit,
-                     units="m/s"),
-        ocp.Variable("flight_path_angle", scale=0.1, lower=-math.radians(30),
-                     upper=math.radians(45), units="rad"),
-        ocp.Variable("altitude", scale=tg.atmosphere_edge / 3.0, lower=0.0,
-                     upper=tg.atmosphere_edge, units="m"),
+        ocp.Variable(
+            "speed", scale=v_orbit, lower=0.5 * ic.velocity, upper=1.2 * v_orbit, units="m/s"
+        ),
+        ocp.Variable(
+            "flight_path_angle",
+            scale=0.1,
+            lower=-math.radians(30),
+            upper=math.radians(45),
+            units="rad",
+        ),
+        ocp.Variable(
+            "altitude",
+            scale=tg.atmosphere_edge / 3.0,
+            lower=0.0,
+            upper=tg.atmosphere_edge,
+            units="m",
+        ),
         ocp.Variable("mass", scale=m0, lower=0.05 * m0, upper=m0, units="kg"),
     )
     controls = (
-        ocp.Variable("alpha", scale=0.05, lower=case.controls.alpha_min,
-                     upper=case.controls.alpha_max, units="rad"),
+        ocp.Variable(
+            "alpha",
+            scale=0.05,
+            lower=case.controls.alpha_min,
+            upper=case.controls.alpha_max,
+            units="rad",
+        ),
         ocp.Variable("eta_ab", scale=1.0, lower=0.0, upper=1.0),
         ocp.Variable("eta_r", scale=1.0, lower=0.0, upper=1.0),
     )
@@ -132,16 +148,31 @@ def build_ascent(case: Case, model: AscentModel) -> AscentProblem:
             path.append(ocp.PathConstraint("dynamic pressure", q, upper=lim, scale=lim, units="Pa"))
         if cons.axial_load.enabled:
             lim = cons.axial_load.limit
-            path.append(ocp.PathConstraint("axial load", lambda x, u, f=loads: f(x, u)[0],
-                                           lower=-lim, upper=lim, scale=lim, units="g0"))
+            path.append(
+                ocp.PathConstraint(
+                    "axial load",
+                    lambda x, u, f=loads: f(x, u)[0],
+                    lower=-lim,
+                    upper=lim,
+                    scale=lim,
+                    units="g0",
+                )
+            )
         if cons.normal_load.enabled:
             lim = cons.normal_load.limit
-            path.append(ocp.PathConstraint("normal load", lambda x, u, f=loads: f(x, u)[1],
-                                           lower=-lim, upper=lim, scale=lim, units="g0"))
+            path.append(
+                ocp.PathConstraint(
+                    "normal load",
+                    lambda x, u, f=loads: f(x, u)[1],
+                    lower=-lim,
+                    upper=lim,
+                    scale=lim,
+                    units="g0",
+                )
+            )
         if cons.heating.enabled:
             lim = cons.heating.limit
-            path.append(ocp.PathConstraint("heating", heating, upper=lim, scale=lim,
-                                           units="W/m^2"))
+            path.append(ocp.PathConstraint("heating", heating, upper=lim, scale=lim, units="W/m^2"))
         first, last = k == modes[0], k == modes[-1]
         phases.append(
             ocp.Phase(
@@ -152,9 +183,14 @@ def build_ascent(case: Case, model: AscentModel) -> AscentProblem:
                 path=tuple(path),
                 duration=(1.0, 3000.0),
                 initial_bounds=(
-                    {"speed": (ic.velocity,) * 2, "flight_path_angle": (ic.flight_path_angle,) * 2,
-                     "altitude": (ic.altitude,) * 2, "mass": (m0,) * 2}
-                    if first else {}
+                    {
+                        "speed": (ic.velocity,) * 2,
+                        "flight_path_angle": (ic.flight_path_angle,) * 2,
+                        "altitude": (ic.altitude,) * 2,
+                        "mass": (m0,) * 2,
+                    }
+                    if first
+                    else {}
                 ),
                 final_bounds={"altitude": (tg.atmosphere_edge,) * 2} if last else {},
                 duration_scale=300.0,
@@ -163,14 +199,22 @@ def build_ascent(case: Case, model: AscentModel) -> AscentProblem:
 
     def insertion(ends: list[ocp.PhaseEnds]) -> Any:
         e = ends[-1]
-        return orbit.insertion_residual(e.final("speed"), e.final("flight_path_angle"),
-                                        r_edge, r_orbit, model.mu)
+        return orbit.insertion_residual(
+            e.final("speed"), e.final("flight_path_angle"), r_edge, r_orbit, model.mu
+        )
 
     def objective(ends: list[ocp.PhaseEnds]) -> Any:
         e = ends[-1]
-        return -orbit.mass_in_orbit(e.final("mass"), e.final("speed"),
-                                    e.final("flight_path_angle"), r_edge, r_orbit, isp_r,
-                                    model.mu, model.g0)
+        return -orbit.mass_in_orbit(
+            e.final("mass"),
+            e.final("speed"),
+            e.final("flight_path_angle"),
+            r_edge,
+            r_orbit,
+            isp_r,
+            model.mu,
+            model.g0,
+        )
 
     problem = ocp.Problem(
         phases=tuple(phases),
@@ -243,8 +287,8 @@ def initial_guess(ap: AscentProblem, samples: int = 120) -> list[ocp.PhaseGuess]
     gamma_e = math.radians(2.0)
     v_ins = float(orbit.insertion_speed(gamma_e, r_edge, r_orbit, model.mu))
     n_climb = 20
-    t_climb = 2.0 * (tg.atmosphere_edge - h_arr[-1]) / (speeds[-1] + v_ins) / math.sin(
-        math.radians(6.0)
+    t_climb = (
+        2.0 * (tg.atmosphere_edge - h_arr[-1]) / (speeds[-1] + v_ins) / math.sin(math.radians(6.0))
     )
     tc = t_arr[-1] + np.linspace(0.0, t_climb, n_climb + 1)[1:]
     s = (tc - t_arr[-1]) / t_climb
@@ -254,11 +298,21 @@ def initial_guess(ap: AscentProblem, samples: int = 120) -> list[ocp.PhaseGuess]
     mc = np.maximum(m_arr[-1] - mdot_r * (tc - t_arr[-1]), 0.3 * ic.mass)
     gc = np.full(n_climb, math.radians(6.0))
     t_all = np.concatenate([t_arr, tc])
-    x_all = np.vstack([np.concatenate([speeds, vc]), np.concatenate([gam, gc]),
-                       np.concatenate([h_arr, hc]), np.concatenate([m_arr, mc])])
-    u_all = np.vstack([np.concatenate([alphas, np.full(n_climb, case.controls.alpha_max / 2)]),
-                       np.ones(len(t_all)),
-                       np.concatenate([np.zeros(len(t_arr)), np.ones(n_climb)])])
+    x_all = np.vstack(
+        [
+            np.concatenate([speeds, vc]),
+            np.concatenate([gam, gc]),
+            np.concatenate([h_arr, hc]),
+            np.concatenate([m_arr, mc]),
+        ]
+    )
+    u_all = np.vstack(
+        [
+            np.concatenate([alphas, np.full(n_climb, case.controls.alpha_max / 2)]),
+            np.ones(len(t_all)),
+            np.concatenate([np.zeros(len(t_arr)), np.ones(n_climb)]),
+        ]
+    )
     # split at the first change of preferred mode (ramjet -> scramjet)
     guesses = []
     modes_arr = np.array(modes + [modes[-1]] * n_climb)
@@ -304,23 +358,35 @@ def trajectory_arrays(ap: AscentProblem, solution: ocp.Solution, per_segment: in
         f = model.forces(v, r, alpha, eta_ab, eta_r, mode)
         axial, normal = model.load_factors(f.thrust, f.lift, f.drag, alpha, m)
         values = {
-            "time": t, "speed": v, "flight_path_angle": gam, "altitude": h, "mass": m,
-            "alpha": alpha, "eta_ab": eta_ab, "eta_r": eta_r,
-            "mode": np.full(t.shape, mode, dtype=float), "mach": fc.mach,
-            "dynamic_pressure": fc.dynamic_pressure, "axial_load": axial, "normal_load": normal,
+            "time": t,
+            "speed": v,
+            "flight_path_angle": gam,
+            "altitude": h,
+            "mass": m,
+            "alpha": alpha,
+            "eta_ab": eta_ab,
+            "eta_r": eta_r,
+            "mode": np.full(t.shape, mode, dtype=float),
+            "mach": fc.mach,
+            "dynamic_pressure": fc.dynamic_pressure,
+            "axial_load": axial,
+            "normal_load": normal,
             "heating_rate": model.heating_rate(v, r),
-            "specific_energy": model.specific_energy(v, r), "thrust": f.thrust,
-            "drag": f.drag, "lift": f.lift, "mass_flow": f.mass_flow,
+            "specific_energy": model.specific_energy(v, r),
+            "thrust": f.thrust,
+            "drag": f.drag,
+            "lift": f.lift,
+            "mass_flow": f.mass_flow,
         }
         for k, val in values.items():
             cols.setdefault(k, []).append(np.broadcast_to(np.asarray(val, float), t.shape))
     out = {k: np.concatenate(v) for k, v in cols.items()}
     cons = case.constraints
-    for key, name, val in (
-        ("dynamic_pressure", "dynamic_pressure", out["dynamic_pressure"]),
-        ("axial_load", "axial_load", np.abs(out["axial_load"])),
-        ("normal_load", "normal_load", np.abs(out["normal_load"])),
-        ("heating", "heating_rate", out["heating_rate"]),
+    for key, val in (
+        ("dynamic_pressure", out["dynamic_pressure"]),
+        ("axial_load", np.abs(out["axial_load"])),
+        ("normal_load", np.abs(out["normal_load"])),
+        ("heating", out["heating_rate"]),
     ):
         c = getattr(cons, key)
         if c.enabled:

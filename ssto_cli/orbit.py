@@ -39,7 +39,9 @@ def insertion_speed(
     """Speed at r_e that puts the apogee at r_LEO for flight-path angle gamma_e, Eq. (3), m/s."""
     kappa = orbit_radius / edge_radius
     v_leo = circular_speed(orbit_radius, mu)
-    return v_leo * kappa * xp.sqrt(2.0 * (kappa - 1.0) / (kappa**2 - xp.cos(flight_path_angle) ** 2))
+    return (
+        v_leo * kappa * xp.sqrt(2.0 * (kappa - 1.0) / (kappa**2 - xp.cos(flight_path_angle) ** 2))
+    )
 
 
 def insertion_residual(

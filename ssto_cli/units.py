@@ -63,7 +63,9 @@ DIMENSIONS: Final[dict[str, Dimension]] = {
         Dimension("length", "[length]", "m", "ft", "354000 ft"),
         Dimension("mass", "[mass]", "kg", "slug", "8703 slug"),
         Dimension("force", "[mass] * [length] / [time] ** 2", "N", "lbf", "280000 lbf"),
-        Dimension("pressure", "[mass] / [length] / [time] ** 2", "Pa", "lbf/ft**2", "2000 lbf/ft**2"),
+        Dimension(
+            "pressure", "[mass] / [length] / [time] ** 2", "Pa", "lbf/ft**2", "2000 lbf/ft**2"
+        ),
         Dimension("heat_flux", "[mass] / [time] ** 3", "W/m**2", "BTU/ft**2/s", "400 BTU/ft**2/s"),
         Dimension("acceleration", "[length] / [time] ** 2", "m/s**2", "g0", "1 g0"),
         Dimension("velocity", "[length] / [time]", "m/s", "ft/s", "10000 ft/s"),
@@ -75,7 +77,10 @@ DIMENSIONS: Final[dict[str, Dimension]] = {
         Dimension("temperature", "[temperature]", "K", "K", "1500 K"),
         Dimension("specific_energy", "[length] ** 2 / [time] ** 2", "J/kg", "J/kg", "120 MJ/kg"),
         Dimension(
-            "specific_heat", "[length] ** 2 / [time] ** 2 / [temperature]", "J/kg/K", "J/kg/K",
+            "specific_heat",
+            "[length] ** 2 / [time] ** 2 / [temperature]",
+            "J/kg/K",
+            "J/kg/K",
             "1090 J/kg/K",
         ),
     )
@@ -129,16 +134,15 @@ def parse_quantity(text: str, dimension: str) -> float:
     dim = DIMENSIONS[dimension]
     if not isinstance(text, str):
         raise UnitError(
-            f"expected a {dim.name} with a unit, such as {dim.example!r}; got the bare value {text!r}"
+            f"expected a {dim.name} with a unit, such as {dim.example!r}; "
+            f"got the bare value {text!r}"
         )
     q = _parse(text)
     unit_names = [str(u) for u in q.unit_items()] if hasattr(q, "unit_items") else []
     if dimension == "angle":
         # pint treats angles as dimensionless: demand an explicit angle unit.
         if not q.dimensionless or not any(str(u) in _ANGLE_UNITS for u, _ in q.unit_items()):
-            raise UnitError(
-                f"expected an angle with a unit, such as {dim.example!r}; got {text!r}"
-            )
+            raise UnitError(f"expected an angle with a unit, such as {dim.example!r}; got {text!r}")
     else:
         if not unit_names or q.dimensionless:
             raise UnitError(
@@ -153,7 +157,9 @@ def parse_quantity(text: str, dimension: str) -> float:
     return value
 
 
-def format_quantity(value_si: float, dimension: str, unit: str | None = None, digits: int = 6) -> str:
+def format_quantity(
+    value_si: float, dimension: str, unit: str | None = None, digits: int = 6
+) -> str:
     """Format an SI value in another unit of the same dimension (the paper's by default).
 
     Examples

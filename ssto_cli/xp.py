@@ -35,6 +35,7 @@ __all__ = [
     "where",
     "smooth_max",
     "smooth_min",
+    "smoothstep",
 ]
 
 _CASADI_TYPES = (ca.SX, ca.MX, ca.DM)
@@ -103,3 +104,13 @@ def smooth_max(a: Any, b: Any, width: float) -> Any:
 def smooth_min(a: Any, b: Any, width: float) -> Any:
     """A C-infinity minimum: ``(a + b - sqrt((a - b)^2 + width^2)) / 2``."""
     return 0.5 * (a + b - sqrt((a - b) ** 2 + width**2))
+
+
+def smoothstep(t: Any) -> Any:
+    """Quintic smoothstep 6t^5 - 15t^4 + 10t^3 on [0, 1], 0 below and 1 above.
+
+    Its first and second derivatives vanish at both ends, so a blend built on it is twice
+    continuously differentiable.
+    """
+    t = clip(t, 0.0, 1.0)
+    return t**3 * (10.0 + t * (-15.0 + 6.0 * t))

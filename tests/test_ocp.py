@@ -31,25 +31,37 @@ def _line_guess(x0, x1, nu=1, t1=1.0):
 def test_minimum_energy_double_integrator(transcription):
     """min int u^2/2, x'' = u, rest to rest over unit distance and time: u = 6 - 12 t, J = 6."""
     problem = ocp.Problem((_double_integrator(),), objective=lambda e: 0)
-    sol = ocp.solve(problem, [_line_guess([0, 0], [1, 0])], segments=10,
-                    transcription=transcription, tolerance=1e-7)
+    sol = ocp.solve(
+        problem,
+        [_line_guess([0, 0], [1, 0])],
+        segments=10,
+        transcription=transcription,
+        tolerance=1e-7,
+    )
     assert sol.success, sol.message
     assert sol.objective == pytest.approx(6.0, rel=1e-4)
     t, x, u = sol.phases[0].sample(3)
     # trapezoidal controls are first order at the ends (Betts 2010, 4.6.3)
-    np.testing.assert_allclose(u[0], 6 - 12 * t, atol=2e-2 if transcription != "trapezoid" else 6e-2)
+    np.testing.assert_allclose(
+        u[0], 6 - 12 * t, atol=2e-2 if transcription != "trapezoid" else 6e-2
+    )
     np.testing.assert_allclose(x[0], 3 * t**2 - 2 * t**3, atol=1e-4)
 
 
 @pytest.mark.parametrize("transcription", ["hermite-simpson", "trapezoid"])
 def test_bryson_denham_state_constraint(transcription):
-    """Bryson-Denham: x <= l = 1/9 active on an arc; J* = 4/(9 l) = 4 (Bryson and Ho, 1975, 3.11)."""
+    """Bryson-Denham: x <= l = 1/9 on an arc; J* = 4/(9 l) = 4 (Bryson and Ho 1975, 3.11)."""
     ell = 1.0 / 9.0
     path = (ocp.PathConstraint("position", lambda x, u: x[0], upper=ell, scale=ell, units="m"),)
     phase = _double_integrator(path=path, final_x=0.0, v0=1.0, vf=-1.0)
     problem = ocp.Problem((phase,), objective=lambda e: 0)
-    sol = ocp.solve(problem, [_line_guess([0, 1], [0, -1])], segments=30,
-                    transcription=transcription, tolerance=1e-6)
+    sol = ocp.solve(
+        problem,
+        [_line_guess([0, 1], [0, -1])],
+        segments=30,
+        transcription=transcription,
+        tolerance=1e-6,
+    )
     assert sol.success, sol.message
     assert sol.objective == pytest.approx(4.0, rel=2e-3)
     report = ocp.verify(problem, sol, state_tolerance=1e-3, path_tolerance=1e-2)
@@ -80,8 +92,9 @@ def _cycloid_time(xf=10.0, drop=5.0):
 
 def test_brachistochrone_free_final_time_both_transcriptions_agree():
     problem = _brachistochrone()
-    guess = ocp.PhaseGuess(np.array([0.0, 2.0]), np.array([[0, 10], [0, -5], [0, 9.9]], float),
-                           np.full((1, 2), 1.5))
+    guess = ocp.PhaseGuess(
+        np.array([0.0, 2.0]), np.array([[0, 10], [0, -5], [0, 9.9]], float), np.full((1, 2), 1.5)
+    )
     t_exact = _cycloid_time()
     hs = ocp.solve(problem, [guess], segments=20, tolerance=1e-7)
     tz = ocp.solve(problem, [guess], segments=20, transcription="trapezoid", tolerance=1e-6)
@@ -94,13 +107,22 @@ def test_brachistochrone_free_final_time_both_transcriptions_agree():
 
 def test_two_linked_phases_reproduce_the_single_phase_optimum():
     first = ocp.Phase(
-        "first", states=(ocp.Variable("x"), ocp.Variable("v")), controls=(ocp.Variable("u", 6.0),),
-        dynamics=lambda x, u: [x[1], u[0]], duration=(0.05, 0.95),
-        initial_bounds={"x": (0, 0), "v": (0, 0)}, lagrange=lambda x, u: 0.5 * u[0] ** 2,
+        "first",
+        states=(ocp.Variable("x"), ocp.Variable("v")),
+        controls=(ocp.Variable("u", 6.0),),
+        dynamics=lambda x, u: [x[1], u[0]],
+        duration=(0.05, 0.95),
+        initial_bounds={"x": (0, 0), "v": (0, 0)},
+        lagrange=lambda x, u: 0.5 * u[0] ** 2,
     )
     second = ocp.Phase(
-        "second", states=first.states, controls=first.controls, dynamics=first.dynamics,
-        duration=(0.05, 0.95), final_bounds={"x": (1, 1), "v": (0, 0)}, lagrange=first.lagrange,
+        "second",
+        states=first.states,
+        controls=first.controls,
+        dynamics=first.dynamics,
+        duration=(0.05, 0.95),
+        final_bounds={"x": (1, 1), "v": (0, 0)},
+        lagrange=first.lagrange,
     )
     total = ocp.BoundaryConstraint("total time", lambda e: e[1].tf, 1.0, 1.0)
     problem = ocp.Problem((first, second), objective=lambda e: 0, boundary=(total,))
@@ -116,8 +138,12 @@ def test_two_linked_phases_reproduce_the_single_phase_optimum():
 def test_infeasible_problem_names_the_constraint():
     path = (ocp.PathConstraint("position", lambda x, u: x[0], upper=0.5, scale=1.0, units="m"),)
     problem = ocp.Problem((_double_integrator(path=path),), objective=lambda e: 0)
-    sol = ocp.solve(problem, [_line_guess([0, 0], [1, 0])], segments=10,
-                    options=ocp.SolverOptions(max_iterations=200))
+    sol = ocp.solve(
+        problem,
+        [_line_guess([0, 0], [1, 0])],
+        segments=10,
+        options=ocp.SolverOptions(max_iterations=200),
+    )
     assert not sol.success
     assert "position" in sol.message or "x" in sol.message
     assert sol.violations, "a failed solve must list violated constraints"
@@ -125,8 +151,9 @@ def test_infeasible_problem_names_the_constraint():
 
 def test_error_estimate_falls_with_refinement_at_the_scheme_order():
     problem = _brachistochrone()
-    guess = ocp.PhaseGuess(np.array([0.0, 2.0]), np.array([[0, 10], [0, -5], [0, 9.9]], float),
-                           np.full((1, 2), 1.5))
+    guess = ocp.PhaseGuess(
+        np.array([0.0, 2.0]), np.array([[0, 10], [0, -5], [0, 9.9]], float), np.full((1, 2), 1.5)
+    )
     errs = []
     for n in (8, 16):
         sol = ocp.solve(problem, [guess], segments=n, max_refinements=0, tolerance=1.0)
@@ -137,8 +164,9 @@ def test_error_estimate_falls_with_refinement_at_the_scheme_order():
 
 def test_warm_start_on_the_same_mesh_takes_fewer_iterations():
     problem = _brachistochrone()
-    guess = ocp.PhaseGuess(np.array([0.0, 2.0]), np.array([[0, 10], [0, -5], [0, 9.9]], float),
-                           np.full((1, 2), 1.5))
+    guess = ocp.PhaseGuess(
+        np.array([0.0, 2.0]), np.array([[0, 10], [0, -5], [0, 9.9]], float), np.full((1, 2), 1.5)
+    )
     cold = ocp.solve(problem, [guess], segments=20, max_refinements=0, tolerance=1.0)
     warm = ocp.solve(problem, [guess], segments=20, max_refinements=0, tolerance=1.0, warm=cold)
     assert warm.success

@@ -44,19 +44,25 @@ FT2 = C.FT**2
 
 def _altitude_on_q_line_exact(mach: float) -> float:
     """Altitude where q = gamma p M^2 / 2 = 2000 lbf/ft^2 in the exact US 1976 (gamma 1.4)."""
-    return brentq(lambda z: 0.7 * float(us76(z).pressure) * mach**2 - Q_LINE, 0.0, 60e3,
-                  xtol=1e-6)
+    return brentq(lambda z: 0.7 * float(us76(z).pressure) * mach**2 - Q_LINE, 0.0, 60e3, xtol=1e-6)
 
 
 def _quick_check_cycle() -> RamScramCycle:
     return RamScramCycle(
-        fuel_heating_value=119.954e6, stoichiometric_fuel_air_ratio=0.0291,
-        equivalence_ratio=1.0, compression_gas=GasModel(1090.0, 1.362),
-        combustion_gas=GasModel(1510.0, 1.238), compression_efficiency=0.9,
-        burner_efficiency=0.9, expansion_efficiency=0.9, ramjet_entry_mach=0.45,
-        ramjet_exit_temperature_max=2600.0, scramjet_entry_mach=2.0,
+        fuel_heating_value=119.954e6,
+        stoichiometric_fuel_air_ratio=0.0291,
+        equivalence_ratio=1.0,
+        compression_gas=GasModel(1090.0, 1.362),
+        combustion_gas=GasModel(1510.0, 1.238),
+        compression_efficiency=0.9,
+        burner_efficiency=0.9,
+        expansion_efficiency=0.9,
+        ramjet_entry_mach=0.45,
+        ramjet_exit_temperature_max=2600.0,
+        scramjet_entry_mach=2.0,
         scramjet_entry_temperature_max=1500.0,
-        capture_area=CaptureAreaSchedule((3.0,), (100.0,)), cap_smoothing=0.0,
+        capture_area=CaptureAreaSchedule((3.0,), (100.0,)),
+        cap_smoothing=0.0,
     )
 
 
@@ -134,14 +140,18 @@ def test_engine_satisfies_protocol_and_tracks_the_cycle(vehicle):
         ct = cycle.thrust_coefficient(machs, h, k, vehicle.reference_area, atm)
         isp = cycle.at_altitude(machs, h, k, atm).specific_impulse
         working = ct > 0.01
-        np.testing.assert_allclose(eng.thrust_coefficient(machs, h, k)[working],
-                                   ct[working], rtol=0.01)
-        np.testing.assert_allclose(eng.specific_impulse(machs, h, k)[working],
-                                   isp[working], rtol=0.01)
+        np.testing.assert_allclose(
+            eng.thrust_coefficient(machs, h, k)[working], ct[working], rtol=0.01
+        )
+        np.testing.assert_allclose(
+            eng.specific_impulse(machs, h, k)[working], isp[working], rtol=0.01
+        )
     # T = C_T q S_ref with q from the smooth atmosphere
     q = atm.dynamic_pressure(h, machs)
-    np.testing.assert_allclose(eng.max_thrust(machs, h, 1),
-                               eng.thrust_coefficient(machs, h, 1) * q * vehicle.reference_area)
+    np.testing.assert_allclose(
+        eng.max_thrust(machs, h, 1),
+        eng.thrust_coefficient(machs, h, 1) * q * vehicle.reference_area,
+    )
 
 
 def test_numpy_and_casadi_agree(vehicle):
@@ -162,7 +172,7 @@ def test_thrust_is_smooth_and_never_negative(vehicle):
     mm, hh = np.meshgrid(np.linspace(1.0, 30.0, 117), np.linspace(-2e3, 150e3, 77), indexing="ij")
     for k in (0, 1):
         t = eng.max_thrust(mm, hh, k)
-        assert np.all(np.isfinite(t)) and np.all(t > 0.0)
+        assert np.all(np.isfinite(t)) and np.all(t >= 0.0)
         assert np.all(eng.specific_impulse(mm, hh, k) >= eng.isp_floor)
     # above the atmosphere the thrust fades with q: at 110 km under 1e-4 of its 30 km value
     assert eng.max_thrust(15.0, 110e3, 1) < 1e-4 * eng.max_thrust(15.0, 30e3, 1)
@@ -183,6 +193,24 @@ def test_thrust_is_smooth_and_never_negative(vehicle):
     ct = np.array([eng.thrust_coefficient(machs, np.full_like(machs, 25e3), k) for k in (0, 1)])
     d2 = np.diff(ct, 2, axis=1) / (machs[1] - machs[0]) ** 2
     assert np.max(np.abs(d2)) < 0.2
+
+
+def test_operability_fades_thrust_with_dynamic_pressure(vehicle):
+    """Full tabulated thrust above q_full, none below q_off, C2 smoothstep between."""
+    from ssto_cli.atmosphere import standard_atmosphere
+
+    eng = vehicle.engine
+    q_off, q_full = eng.operability
+    atm = standard_atmosphere()
+    mach = 15.0
+    h = np.linspace(20e3, 90e3, 400)
+    q = 0.5 * atm.density(h) * (mach * atm.speed_of_sound(h)) ** 2
+    full = eng.thrust_coefficient(mach, h, 1) * q * eng.reference_area
+    t = eng.max_thrust(mach, h, 1)
+    np.testing.assert_allclose(t[q >= q_full], full[q >= q_full], rtol=1e-12)
+    assert np.all(t[q <= q_off] == 0.0)
+    mid = (q > q_off) & (q < q_full)
+    assert mid.any() and np.all((t[mid] > 0) & (t[mid] < full[mid]))
 
 
 # --- Eq. (2) --------------------------------------------------------------------------------
@@ -208,8 +236,14 @@ def test_combined_specific_impulse_limits_and_harmonic_value():
         assert propellant_mass_flow(0.0, t_ab, isp_ab, 0.0, t_r, isp_r) == 0.0
         assert np.isfinite(combined_specific_impulse(0.0, t_ab, isp_ab, 0.0, t_r, isp_r))
     e = ca.SX.sym("e", 2)
-    f = ca.Function("f", [e], [combined_specific_impulse(e[0], t_ab, isp_ab, e[1], t_r, isp_r),
-                               propellant_mass_flow(e[0], t_ab, isp_ab, e[1], t_r, isp_r)])
+    f = ca.Function(
+        "f",
+        [e],
+        [
+            combined_specific_impulse(e[0], t_ab, isp_ab, e[1], t_r, isp_r),
+            propellant_mass_flow(e[0], t_ab, isp_ab, e[1], t_r, isp_r),
+        ],
+    )
     isp0, mdot0 = f([0.0, 0.0])
     assert np.isfinite(float(isp0)) and float(mdot0) == 0.0
     assert float(f([0.5, 1.0])[0]) == pytest.approx(both)
@@ -271,7 +305,8 @@ def test_example_deck_reads_and_builds_an_engine():
     # the splines interpolate the deck; the dead ramjet (negative C_T) stays positive and ~0
     assert float(eng.thrust_coefficient(5.0, 20e3, 0)) == pytest.approx(0.03477, rel=1e-3)
     assert float(eng.specific_impulse(8.0, 30e3, 1)) == pytest.approx(
-        float(deck.specific_impulse[1, 2, 2]), rel=1e-3)
+        float(deck.specific_impulse[1, 2, 2]), rel=1e-3
+    )
     assert 0.0 < float(eng.thrust_coefficient(12.0, 20e3, 0)) < 1e-4
 
 
@@ -280,7 +315,9 @@ def test_deck_round_trip_in_newtons(tmp_path, vehicle):
     atm = standard_atmosphere()
     machs, alts = eng.mach[::10], eng.altitude[::8]
     mm, hh = np.meshgrid(machs, alts, indexing="ij")
-    thrust = np.stack([eng.max_thrust(mm, hh, k) for k in (0, 1)])
+    # the tabulated thrust before the operability fade (a deck carries no fade of its own)
+    q = 0.5 * atm.density(hh) * (mm * atm.speed_of_sound(hh)) ** 2
+    thrust = np.stack([eng.thrust_coefficient(mm, hh, k) * q * eng.reference_area for k in (0, 1)])
     isp = np.stack([eng.specific_impulse(mm, hh, k) for k in (0, 1)])
     deck = EngineDeck(("ramjet", "scramjet"), machs, alts, isp, thrust=thrust)
     path = tmp_path / "deck.csv"
@@ -292,12 +329,14 @@ def test_deck_round_trip_in_newtons(tmp_path, vehicle):
     np.testing.assert_array_equal(back.thrust, thrust)
     np.testing.assert_array_equal(back.specific_impulse, isp)
     # an engine from a thrust deck reproduces the deck's thrust at its nodes
-    rebuilt = TabulatedEngine.from_deck(back, vehicle.reference_area, atmosphere=atm,
-                                        thrust_coefficient_smoothing=1e-6)
+    rebuilt = TabulatedEngine.from_deck(
+        back, vehicle.reference_area, atmosphere=atm, thrust_coefficient_smoothing=1e-6
+    )
     for k in (0, 1):
         working = eng.thrust_coefficient(mm, hh, k) > 1e-3  # away from the positive part's knee
-        np.testing.assert_allclose(rebuilt.max_thrust(mm, hh, k)[working],
-                                   thrust[k][working], rtol=1e-6)
+        np.testing.assert_allclose(
+            rebuilt.max_thrust(mm, hh, k)[working], thrust[k][working], rtol=1e-6
+        )
 
 
 def _deck_text(rows: list[str], header: str = "mode,mach,altitude_m,thrust_N,isp_s") -> str:
@@ -310,8 +349,13 @@ GOOD_ROWS = [f"ramjet,{m},{h},{1000 + m + h / 1e3},3000" for m in (3, 4) for h i
 @pytest.mark.parametrize(
     ("rows", "header", "line", "column", "words"),
     [
-        (GOOD_ROWS[:2] + ["ramjet,4,0,lots,3000"] + GOOD_ROWS[3:], None, 5, "thrust_n",
-         "not a number"),
+        (
+            GOOD_ROWS[:2] + ["ramjet,4,0,lots,3000"] + GOOD_ROWS[3:],
+            None,
+            5,
+            "thrust_n",
+            "not a number",
+        ),
         (GOOD_ROWS[:3], None, None, None, "not rectangular"),
         (GOOD_ROWS + ["ramjet,3,0,1,1"], None, 7, None, "repeats the point of line 3"),
         (GOOD_ROWS[:1] + ["ramjet,-4,0,1,3000"] + GOOD_ROWS[2:], None, 4, "mach", "positive"),
@@ -362,8 +406,11 @@ def test_vehicle_config_rejects_unknown_key():
     with pytest.raises(ValidationError) as info:
         VehicleConfig.model_validate(data)
     errors = info.value.errors()
-    assert any(e["type"] == "extra_forbidden"
-               and e["loc"] == ("engine", "cycle", "compression", "eficiency") for e in errors)
+    assert any(
+        e["type"] == "extra_forbidden"
+        and e["loc"] == ("engine", "cycle", "compression", "eficiency")
+        for e in errors
+    )
 
 
 def test_vehicle_config_rejects_bare_number_for_dimensional_field():
@@ -375,8 +422,9 @@ def test_vehicle_config_rejects_bare_number_for_dimensional_field():
     by_field = {e["loc"]: e["msg"] for e in info.value.errors()}
     assert "area" in by_field[("reference_area",)]
     assert "6000 ft**2" in by_field[("reference_area",)]  # the example names the unit form
-    assert "temperature" in by_field[
-        ("engine", "cycle", "ramjet", "combustor_exit_temperature_max")]
+    assert (
+        "temperature" in by_field[("engine", "cycle", "ramjet", "combustor_exit_temperature_max")]
+    )
 
 
 def test_vehicle_file_errors_name_the_file(tmp_path):
@@ -403,8 +451,9 @@ def test_vehicle_file_with_engine_deck_relative_to_file(tmp_path):
     path = tmp_path / "v.yaml"
     path.write_text(yaml.safe_dump(data))
     vehicle = load_vehicle_file(path).to_domain(tmp_path)
-    assert float(vehicle.engine.thrust_coefficient(3.0, 10e3, 0)) == pytest.approx(0.03558,
-                                                                                  rel=1e-3)
+    assert float(vehicle.engine.thrust_coefficient(3.0, 10e3, 0)) == pytest.approx(
+        0.03558, rel=1e-3
+    )
     data["engine"]["cycle"] = _vehicle_dict()["engine"]["cycle"]
     with pytest.raises(ValidationError, match="exactly one of cycle"):
         VehicleConfig.model_validate(data)
@@ -449,7 +498,8 @@ def test_aero_deck_in_a_vehicle_file(tmp_path):
     for m in machs:
         for a in alphas:
             assert float(vehicle.aero.drag_coefficient(m, np.radians(a))) == pytest.approx(
-                float(ref.drag_coefficient(m, np.radians(a))), rel=1e-9, abs=1e-12)
+                float(ref.drag_coefficient(m, np.radians(a))), rel=1e-9, abs=1e-12
+            )
     (tmp_path / "aero.csv").write_text("mach,alpha_deg,cl\n3,0,0.1\n")
     with pytest.raises(DeckError, match="aero.csv, line 1, column 'cd'"):
         load_vehicle_file(path).to_domain(tmp_path)

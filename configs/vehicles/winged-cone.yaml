@@ -47,6 +47,9 @@ engine:
     thrust_coefficient: 1.0e-3              # width of the positive part of C_T (on S_ref)
     isp_floor: "200 s"                      # Isp of a dead mode (keeps T/(g0 Isp) finite)
     isp_floor_width: "50 s"
+  operability:                              # combustion sustainment: the air-breathing corridor
+    full_thrust_above: "500 lbf/ft**2"      # lower edge of the air-breathing corridor
+    no_thrust_below: "100 lbf/ft**2"        # (Heiser and Pratt 1994, ch. 1: q of 500-2000 psf)
 
 rocket:                                     # LOX/LH2 (RS-25 vacuum Isp 452 s)
   max_thrust: "200000 lbf"

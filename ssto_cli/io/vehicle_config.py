@@ -117,6 +117,8 @@ def _quantity(dimension: str, *, positive: bool = False, nonnegative: bool = Fal
 
 
 PositiveArea = _quantity("area", positive=True)
+PositivePressure = _quantity("pressure", positive=True)
+NonNegativePressure = _quantity("pressure", nonnegative=True)
 PositiveForce = _quantity("force", positive=True)
 PositiveTime = _quantity("time", positive=True)
 NonNegativeTime = _quantity("time", nonnegative=True)
@@ -321,6 +323,27 @@ class EngineSmoothingConfig(_Section):
     isp_floor_width: PositiveTime
 
 
+class OperabilityConfig(_Section):
+    """Combustion-sustainment limit: thrust fades from full to zero as q falls.
+
+    Parameters
+    ----------
+    full_thrust_above
+        Dynamic pressure at and above which the engine gives its full tabulated thrust.
+    no_thrust_below
+        Dynamic pressure at and below which it gives none.
+    """
+
+    full_thrust_above: PositivePressure
+    no_thrust_below: NonNegativePressure
+
+    @model_validator(mode="after")
+    def _ordered(self) -> OperabilityConfig:
+        if not self.no_thrust_below < self.full_thrust_above:
+            raise ValueError("no_thrust_below must be below full_thrust_above")
+        return self
+
+
 class EngineConfig(_Section):
     """Air-breathing engine: a cycle tabulated on ``table``, or a CSV engine deck."""
 
@@ -328,6 +351,7 @@ class EngineConfig(_Section):
     deck: str | None = Field(default=None, min_length=1)
     table: EngineTableConfig | None = None
     smoothing: EngineSmoothingConfig
+    operability: OperabilityConfig | None = None
 
     @model_validator(mode="after")
     def _one_source(self) -> EngineConfig:
@@ -411,6 +435,10 @@ class VehicleConfig(_Section):
             thrust_coefficient_smoothing=e.smoothing.thrust_coefficient,
             isp_floor=e.smoothing.isp_floor,
             isp_floor_smoothing=e.smoothing.isp_floor_width,
+            operability=(
+                None if e.operability is None
+                else (e.operability.no_thrust_below, e.operability.full_thrust_above)
+            ),
         )
         if e.cycle is not None:
             assert e.table is not None

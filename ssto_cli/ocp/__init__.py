@@ -8,15 +8,42 @@ independently. See ``docs/ocp.md`` for a worked example.
 """
 
 from ssto_cli.ocp.nlp import PhaseGuess, SolverOptions, TranscribedProblem, solve_nlp, transcribe
-from ssto_cli.ocp.problem import BoundaryConstraint, PathConstraint, Phase, PhaseEnds, Problem, Variable
+from ssto_cli.ocp.problem import (
+    BoundaryConstraint,
+    PathConstraint,
+    Phase,
+    PhaseEnds,
+    Problem,
+    Variable,
+)
 from ssto_cli.ocp.refine import refine_mesh, solve, uniform_mesh
 from ssto_cli.ocp.solution import PhaseSolution, Solution, Violation
 from ssto_cli.ocp.transcription import TRANSCRIPTIONS, HermiteSimpson, Transcription, Trapezoid
 from ssto_cli.ocp.verify import VerificationReport, mesh_errors, verify
 
 __all__ = [
-    "BoundaryConstraint", "HermiteSimpson", "PathConstraint", "Phase", "PhaseEnds", "PhaseGuess",
-    "PhaseSolution", "Problem", "Solution", "SolverOptions", "TRANSCRIPTIONS", "TranscribedProblem",
-    "Transcription", "Trapezoid", "Variable", "VerificationReport", "Violation", "mesh_errors",
-    "refine_mesh", "solve", "solve_nlp", "transcribe", "uniform_mesh", "verify",
+    "BoundaryConstraint",
+    "HermiteSimpson",
+    "PathConstraint",
+    "Phase",
+    "PhaseEnds",
+    "PhaseGuess",
+    "PhaseSolution",
+    "Problem",
+    "Solution",
+    "SolverOptions",
+    "TRANSCRIPTIONS",
+    "TranscribedProblem",
+    "Transcription",
+    "Trapezoid",
+    "Variable",
+    "VerificationReport",
+    "Violation",
+    "mesh_errors",
+    "refine_mesh",
+    "solve",
+    "solve_nlp",
+    "transcribe",
+    "uniform_mesh",
+    "verify",
 ]

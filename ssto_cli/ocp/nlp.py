@@ -15,7 +15,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ssto_cli.ocp.problem import Phase, PhaseEnds, Problem
+from ssto_cli.ocp.problem import PhaseEnds, Problem
 from ssto_cli.ocp.solution import PhaseSolution, Solution, Violation
 from ssto_cli.ocp.transcription import Transcription
 
@@ -214,12 +214,19 @@ class TranscribedProblem:
             for i, v in enumerate(ph.states):
                 add("defect", v.name, p, ex.defects[i, :].T, 0.0, 0.0, mesh[:-1], v.scale, v.units)
             if ph.path:
-                gfun = self.functions[p]["g"]
-                for xp_, up_, taus in ex.path_points:
-                    gv = gfun.map(xp_.shape[1])(xp_, up_)
+                for gv, taus in ex.path_points:
                     for j, c in enumerate(ph.path):
-                        add("path", c.name, p, gv[j, :].T / c.scale, c.lower / c.scale,
-                            c.upper / c.scale, taus, c.scale, c.units)
+                        add(
+                            "path",
+                            c.name,
+                            p,
+                            gv[j, :].T / c.scale,
+                            c.lower / c.scale,
+                            c.upper / c.scale,
+                            taus,
+                            c.scale,
+                            c.units,
+                        )
             cost = cost + ex.running_cost
             tf = t0 + dur
             ends.append(PhaseEnds(x[:, 0], x[:, -1], t0, tf, ph.state_names))
@@ -229,11 +236,27 @@ class TranscribedProblem:
                 gap = (ends[p].x0 - ends[p - 1].xf) / ca.DM(
                     [v.scale for v in prob.phases[p].states]
                 )
-                add("boundary", f"continuity {prob.phases[p - 1].name}->{prob.phases[p].name}",
-                    p, gap, 0.0, 0.0, np.zeros(gap.numel()), 1.0)
+                add(
+                    "boundary",
+                    f"continuity {prob.phases[p - 1].name}->{prob.phases[p].name}",
+                    p,
+                    gap,
+                    0.0,
+                    0.0,
+                    np.zeros(gap.numel()),
+                    1.0,
+                )
         for bc in prob.boundary:
-            add("boundary", bc.name, len(prob.phases) - 1, ca.vec(bc.fn(ends)) / bc.scale,
-                bc.lower / bc.scale, bc.upper / bc.scale, np.array([np.nan]), bc.scale)
+            add(
+                "boundary",
+                bc.name,
+                len(prob.phases) - 1,
+                ca.vec(bc.fn(ends)) / bc.scale,
+                bc.lower / bc.scale,
+                bc.upper / bc.scale,
+                np.array([np.nan]),
+                bc.scale,
+            )
         self.ends = ends
         objective = (prob.objective(ends) + cost) / prob.objective_scale
         self.nlp = {"x": z, "f": objective, "g": ca.vertcat(*g_parts)}
@@ -241,16 +264,15 @@ class TranscribedProblem:
         self.lbg = np.concatenate(lbg) if lbg else np.zeros(0)
         self.ubg = np.concatenate(ubg) if ubg else np.zeros(0)
         self.blocks = blocks
-        self._unpack = ca.Function(
-            "unpack", [z], [*self._x_expr, *self._u_expr, *self._t_expr]
-        )
+        self._unpack = ca.Function("unpack", [z], [*self._x_expr, *self._u_expr, *self._t_expr])
 
     # -- guesses and unpacking ---------------------------------------------------------------
     def initial_point(self, guesses: list[PhaseGuess]) -> np.ndarray:
         """Scaled NLP vector from one guess per phase."""
         z0 = np.zeros(self.z.numel())
-        for ph, mesh, lay, g in zip(self.problem.phases, self.meshes, self.layouts, guesses,
-                                    strict=True):
+        for ph, mesh, lay, g in zip(
+            self.problem.phases, self.meshes, self.layouts, guesses, strict=True
+        ):
             dur = float(g.t[-1] - g.t[0])
             sx = np.array([v.scale for v in ph.states])
             su = np.array([v.scale for v in ph.controls])
@@ -311,8 +333,16 @@ class TranscribedProblem:
             bound = hi[k] if side == "upper" else lo[k]
             rel = v[k] / abs(bound) if bound not in (0.0,) and np.isfinite(bound) else v[k]
             out.append(
-                Violation(b.kind, b.name, ph.phase.name, v[k] * b.scale, float(rel), float(t),
-                          b.units, side)
+                Violation(
+                    b.kind,
+                    b.name,
+                    ph.phase.name,
+                    v[k] * b.scale,
+                    float(rel),
+                    float(t),
+                    b.units,
+                    side,
+                )
             )
         out.sort(key=lambda w: -w.relative)
         return out

@@ -202,20 +202,36 @@ class Phase:
         return max(lo, 1.0)
 
     def functions(self) -> dict[str, ca.Function]:
-        """CasADi functions of (x, u) in SX: dynamics, path constraints, running cost."""
+        """CasADi functions of (x, u) in SX.
+
+        ``"f"`` dynamics, ``"g"`` path constraints (if any), ``"L"`` running cost (if any),
+        and ``"all"``, returning (f, g, L) together with common subexpressions eliminated,
+        so that quantities shared by the dynamics and the constraints (an atmosphere or
+        engine table look-up, say) are evaluated once per point.
+        """
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         out: dict[str, ca.Function] = {}
         f = self.dynamics(x, u)
         f = ca.vertcat(*f) if isinstance(f, (list, tuple)) else f
         if f.shape != (self.nx, 1):
-            raise ValueError(f"phase {self.name!r}: dynamics returns {f.shape}, wants ({self.nx}, 1)")
+            raise ValueError(
+                f"phase {self.name!r}: dynamics returns {f.shape}, wants ({self.nx}, 1)"
+            )
+        g = ca.vertcat(*[c.fn(x, u) for c in self.path]) if self.path else ca.SX(0, 1)
+        lag = self.lagrange(x, u) if self.lagrange is not None else ca.SX(0)
         out["f"] = ca.Function(f"{self.name}_f", [x, u], [f])
         if self.path:
-            g = ca.vertcat(*[c.fn(x, u) for c in self.path])
             out["g"] = ca.Function(f"{self.name}_g", [x, u], [g])
         if self.lagrange is not None:
-            out["L"] = ca.Function(f"{self.name}_L", [x, u], [self.lagrange(x, u)])
+            out["L"] = ca.Function(f"{self.name}_L", [x, u], [lag])
+        shared = ca.cse(ca.vertcat(f, g, lag))
+        ng = g.shape[0]
+        out["all"] = ca.Function(
+            f"{self.name}_all",
+            [x, u],
+            [shared[: self.nx], shared[self.nx : self.nx + ng], shared[self.nx + ng]],
+        )
         return out
 
 

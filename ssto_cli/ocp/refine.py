@@ -128,9 +128,15 @@ def solve(
         total_wall += sol.wall_time
         errors = [mesh_errors(ps) for ps in sol.phases]
         max_err = float(max(e.max() for e in errors))
-        history.append({"pass": it, "nodes": float(sum(len(m) for m in meshes)),
-                        "iterations": float(sol.iterations), "max_error": max_err,
-                        "wall_time": sol.wall_time})
+        history.append(
+            {
+                "pass": it,
+                "nodes": float(sum(len(m) for m in meshes)),
+                "iterations": float(sol.iterations),
+                "max_error": max_err,
+                "wall_time": sol.wall_time,
+            }
+        )
         if not sol.success or max_err <= tolerance or it == max_refinements:
             break
         new = [refine_mesh(m, e, tolerance, tr.order) for m, e in zip(meshes, errors, strict=True)]
@@ -152,7 +158,9 @@ def solve(
             f"{len(history) - 1} refinements"
         )
     elif sol.success:
-        sol.message += f"; mesh error {final_err:.2e} <= {tolerance:.1e} after {len(history)} pass(es)"
+        sol.message += (
+            f"; mesh error {final_err:.2e} <= {tolerance:.1e} after {len(history)} pass(es)"
+        )
     return sol
 
 

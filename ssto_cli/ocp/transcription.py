@@ -39,8 +39,8 @@ class PhaseExpressions:
 
     defects: Any
     """(nx, N) defects, already divided by the state scales."""
-    path_points: list[tuple[Any, Any, np.ndarray]]
-    """(X, U, tau) triples at which path constraints hold: X (nx, n), U (nu, n), tau (n,)."""
+    path_points: list[tuple[Any, np.ndarray]]
+    """(G, tau) pairs: path-constraint values G (ng, n) at normalized times tau (n,)."""
     running_cost: Any
     """Quadrature of the Lagrange term over the phase (MX scalar), or 0."""
 
@@ -58,7 +58,12 @@ class Transcription(ABC):
 
     @abstractmethod
     def expressions(
-        self, fns: dict[str, ca.Function], x: Any, u: Any, duration: Any, tau: np.ndarray,
+        self,
+        fns: dict[str, ca.Function],
+        x: Any,
+        u: Any,
+        duration: Any,
+        tau: np.ndarray,
         x_scale: np.ndarray,
     ) -> PhaseExpressions:
         """Defects, path-constraint points and running cost of one phase.
@@ -81,8 +86,13 @@ class Transcription(ABC):
 
     @abstractmethod
     def interpolate(
-        self, t_nodes: np.ndarray, x_nodes: np.ndarray, f_nodes: np.ndarray,
-        t_controls: np.ndarray, u_controls: np.ndarray, t: np.ndarray,
+        self,
+        t_nodes: np.ndarray,
+        x_nodes: np.ndarray,
+        f_nodes: np.ndarray,
+        t_controls: np.ndarray,
+        u_controls: np.ndarray,
+        t: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """States and controls at times ``t``, consistent with the defects.
 
@@ -135,18 +145,16 @@ class HermiteSimpson(Transcription):
         h = duration * ca.DM(np.diff(tau)).T  # (1, N)
         u_nodes = u[:, 0::2]
         u_mid = u[:, 1::2]
-        f = fns["f"].map(n + 1)(x, u_nodes)
+        f, g, lk = fns["all"].map(n + 1)(x, u_nodes)
         hh = ca.repmat(h, nx, 1)
         x_mid = 0.5 * (x[:, :-1] + x[:, 1:]) + hh / 8.0 * (f[:, :-1] - f[:, 1:])
-        f_mid = fns["f"].map(n)(x_mid, u_mid)
+        f_mid, g_mid, lm = fns["all"].map(n)(x_mid, u_mid)
         defects = x[:, 1:] - x[:, :-1] - hh / 6.0 * (f[:, :-1] + 4.0 * f_mid + f[:, 1:])
         defects = defects / ca.repmat(ca.DM(x_scale), 1, n)
         tau_mid = 0.5 * (tau[:-1] + tau[1:])
-        points = [(x, u_nodes, tau), (x_mid, u_mid, tau_mid)]
+        points = [(g, tau), (g_mid, tau_mid)]
         cost: Any = 0
         if "L" in fns:
-            lk = fns["L"].map(n + 1)(x, u_nodes)
-            lm = fns["L"].map(n)(x_mid, u_mid)
             cost = ca.sum2(h / 6.0 * (lk[:, :-1] + 4.0 * lm + lk[:, 1:]))
         return PhaseExpressions(defects, points, cost)
 
@@ -191,15 +199,14 @@ class Trapezoid(Transcription):
         n = len(tau) - 1
         nx = x.shape[0]
         h = duration * ca.DM(np.diff(tau)).T
-        f = fns["f"].map(n + 1)(x, u)
+        f, g, lk = fns["all"].map(n + 1)(x, u)
         hh = ca.repmat(h, nx, 1)
         defects = x[:, 1:] - x[:, :-1] - hh / 2.0 * (f[:, :-1] + f[:, 1:])
         defects = defects / ca.repmat(ca.DM(x_scale), 1, n)
         cost: Any = 0
         if "L" in fns:
-            lk = fns["L"].map(n + 1)(x, u)
             cost = ca.sum2(h / 2.0 * (lk[:, :-1] + lk[:, 1:]))
-        return PhaseExpressions(defects, [(x, u, tau)], cost)
+        return PhaseExpressions(defects, [(g, tau)], cost)
 
     def interpolate(self, t_nodes, x_nodes, f_nodes, t_controls, u_controls, t):  # noqa: D102
         t = np.atleast_1d(np.asarray(t, float))

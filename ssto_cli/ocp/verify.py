@@ -100,8 +100,9 @@ def _simulate_phase(ps: PhaseSolution, x0: np.ndarray, rtol: float, atol_scale: 
         if b <= a:
             continue
         te = a + (b - a) * np.array([0.25, 0.5, 0.75, 1.0])
-        sol = solve_ivp(rhs, (a, b), x, method="DOP853", t_eval=te, rtol=rtol,
-                        atol=atol_scale * scale)
+        sol = solve_ivp(
+            rhs, (a, b), x, method="DOP853", t_eval=te, rtol=rtol, atol=atol_scale * scale
+        )
         if not sol.success:
             break
         ts.append(sol.t)
@@ -150,8 +151,12 @@ def verify(
         err = np.abs(x_sim - x_col) / scale
         i, k = np.unravel_index(int(np.argmax(err)), err.shape)
         if err[i, k] > worst[0]:
-            worst = (float(err[i, k]), ps.phase.states[i].name, float(t_sim[k]),
-                     float(err[i, k] * scale[i, 0]))
+            worst = (
+                float(err[i, k]),
+                ps.phase.states[i].name,
+                float(t_sim[k]),
+                float(err[i, k] * scale[i, 0]),
+            )
         x0 = x_sim[:, -1]
         if ps.phase.path:
             g = ps.phase.functions()["g"]
@@ -166,9 +171,18 @@ def verify(
                 denom = abs(bound) if bound != 0 and np.isfinite(bound) else c.scale
                 rel = v[m] / denom
                 if rel > 1e-6:  # below that it is the NLP tolerance, not a violation
-                    viols.append(Violation("path", c.name, ps.phase.name, float(v[m]), float(rel),
-                                           float(t[m]), c.units,
-                                           "upper" if over[m] >= under[m] else "lower"))
+                    viols.append(
+                        Violation(
+                            "path",
+                            c.name,
+                            ps.phase.name,
+                            float(v[m]),
+                            float(rel),
+                            float(t[m]),
+                            c.units,
+                            "upper" if over[m] >= under[m] else "lower",
+                        )
+                    )
     viols.sort(key=lambda w: -w.relative)
     max_path = viols[0].relative if viols else 0.0
     passed = worst[0] <= state_tolerance and max_path <= path_tolerance
@@ -184,5 +198,6 @@ def verify(
         parts.append(
             f"verification FAILED (tolerances: state {state_tolerance:g}, path {path_tolerance:g})"
         )
-    return VerificationReport(worst[0], worst[1], worst[2], worst[3], viols, passed,
-                              "; ".join(parts), float(max_path))
+    return VerificationReport(
+        worst[0], worst[1], worst[2], worst[3], viols, passed, "; ".join(parts), float(max_path)
+    )

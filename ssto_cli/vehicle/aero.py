@@ -39,30 +39,58 @@ _DEG: Final[float] = math.pi / 180.0
 # Keshmiri et al. (2005), hypersonic regime, alpha in degrees: the terms and coefficients of
 # the C_L and C_D fits (also listed in docs/models.md).
 _CL_COEF: Final[dict[str, float]] = {
-    "1": -8.19e-2, "M": 4.70e-2, "a": 1.86e-2, "aM": -4.73e-4, "M2": -9.19e-3, "a2": -1.52e-4,
-    "aM2": 5.99e-7, "M3": 7.74e-4, "a3": 4.08e-6, "M4": -2.93e-5, "a4": -3.91e-7,
-    "M5": 4.12e-7, "a5": 1.30e-8,
+    "1": -8.19e-2,
+    "M": 4.70e-2,
+    "a": 1.86e-2,
+    "aM": -4.73e-4,
+    "M2": -9.19e-3,
+    "a2": -1.52e-4,
+    "aM2": 5.99e-7,
+    "M3": 7.74e-4,
+    "a3": 4.08e-6,
+    "M4": -2.93e-5,
+    "a4": -3.91e-7,
+    "M5": 4.12e-7,
+    "a5": 1.30e-8,
 }
 _CD_COEF: Final[dict[str, float]] = {
-    "1": 8.717e-2, "M": -3.307e-2, "a": 3.179e-3, "aM": -1.250e-4, "M2": 5.036e-3,
-    "a2": -1.100e-3, "aM2": 1.405e-7, "M3": -3.658e-4, "a3": 3.175e-4, "M4": 1.274e-5,
-    "a4": -2.985e-5, "M5": -1.705e-7, "a5": 9.766e-7,
+    "1": 8.717e-2,
+    "M": -3.307e-2,
+    "a": 3.179e-3,
+    "aM": -1.250e-4,
+    "M2": 5.036e-3,
+    "a2": -1.100e-3,
+    "aM2": 1.405e-7,
+    "M3": -3.658e-4,
+    "a3": 3.175e-4,
+    "M4": 1.274e-5,
+    "a4": -2.985e-5,
+    "M5": -1.705e-7,
+    "a5": 9.766e-7,
 }
 
 
 def _poly(c: dict[str, float], m: Any, a: Any) -> Any:
     am = a * m
     return (
-        c["1"] + c["M"] * m + c["a"] * a + c["aM"] * am + c["M2"] * m**2 + c["a2"] * a**2
-        + c["aM2"] * am**2 + c["M3"] * m**3 + c["a3"] * a**3 + c["M4"] * m**4
-        + c["a4"] * a**4 + c["M5"] * m**5 + c["a5"] * a**5
+        c["1"]
+        + c["M"] * m
+        + c["a"] * a
+        + c["aM"] * am
+        + c["M2"] * m**2
+        + c["a2"] * a**2
+        + c["aM2"] * am**2
+        + c["M3"] * m**3
+        + c["a3"] * a**3
+        + c["M4"] * m**4
+        + c["a4"] * a**4
+        + c["M5"] * m**5
+        + c["a5"] * a**5
     )
 
 
-def smoothstep5(t: Any) -> Any:
-    """Quintic smoothstep 6t^5 - 15t^4 + 10t^3 on [0, 1], clamped outside (C2 at both ends)."""
-    t = xp.clip(t, 0.0, 1.0)
-    return t**3 * (10.0 + t * (-15.0 + 6.0 * t))
+smoothstep5 = xp.smoothstep
+"""The quintic smoothstep of :func:`ssto_cli.xp.smoothstep` (C2 blend)."""
 
 
 @dataclass(frozen=True)
@@ -151,7 +179,7 @@ class TabulatedAero:
     def from_grid(
         cls, mach: np.ndarray, alpha: np.ndarray, cl: np.ndarray, cd: np.ndarray
     ) -> TabulatedAero:
-        """Build from grid vectors (``alpha`` in rad) and tables of shape (len(mach), len(alpha))."""
+        """Build from grid vectors (``alpha`` in rad) and tables of shape (n_mach, n_alpha)."""
         from ssto_cli.spline import BSpline2D
 
         mach = np.asarray(mach, dtype=float)

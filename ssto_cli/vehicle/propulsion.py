@@ -469,6 +469,12 @@ class TabulatedEngine:
         Lower bound of Isp, s.
     isp_floor_smoothing
         Width of the smooth maximum with the floor, s.
+    operability
+        ``(q_off, q_full)``, Pa: the engine's combustion-sustainment limit. The maximum
+        thrust is multiplied by ``smoothstep((q - q_off)/(q_full - q_off))``, so it fades
+        smoothly (C2) from full at q >= q_full to zero at q <= q_off; ``None`` for no limit.
+        A one-dimensional cycle knows nothing of combustor blow-out at low pressure and would
+        otherwise produce thrust, at its high Isp, in the thin air at 80 km.
     """
 
     def __init__(
@@ -483,6 +489,7 @@ class TabulatedEngine:
         thrust_coefficient_smoothing: float = 1.0e-3,
         isp_floor: float = 200.0,
         isp_floor_smoothing: float = 50.0,
+        operability: tuple[float, float] | None = None,
     ) -> None:
         from ssto_cli.spline import BSpline2D
 
@@ -515,6 +522,12 @@ class TabulatedEngine:
         self.thrust_coefficient_smoothing = float(thrust_coefficient_smoothing)
         self.isp_floor = float(isp_floor)
         self.isp_floor_smoothing = float(isp_floor_smoothing)
+        if operability is not None:
+            q_off, q_full = (float(v) for v in operability)
+            if not 0.0 <= q_off < q_full:
+                raise ValueError(f"operability needs 0 <= q_off < q_full, got {operability}")
+            operability = (q_off, q_full)
+        self.operability = operability
         self.thrust_coefficient_table = ct
         self.specific_impulse_table = isp
         degree = (min(3, self.mach.size - 1), min(3, self.altitude.size - 1))
@@ -638,7 +651,11 @@ class TabulatedEngine:
         m, h = self._args(mach, altitude)
         a = self.atmosphere.speed_of_sound(h)
         q = 0.5 * self.atmosphere.density(h) * (m * a) ** 2
-        return self.thrust_coefficient(m, h, mode) * q * self.reference_area
+        thrust = self.thrust_coefficient(m, h, mode) * q * self.reference_area
+        if self.operability is None:
+            return thrust
+        q_off, q_full = self.operability
+        return thrust * xp.smoothstep((q - q_off) / (q_full - q_off))
 
     def specific_impulse(self, mach: Any, altitude: Any, mode: int | str) -> Any:
         """Isp_ab of a mode (independent of throttle), s (numpy or CasADi)."""
