@@ -29,8 +29,8 @@ test-slow: $(STAMP)  ## also the full-size paper cases
 lint: $(STAMP)  ## ruff
 	$(BIN)/ruff check ssto_cli tests scripts
 
-calibration: $(STAMP)  ## regenerate the engine calibration table of docs/models-propulsion.md
-	$(BIN)/python scripts/engine_calibration.py --sensitivity --write docs/models-propulsion.md
+calibration: $(STAMP)  ## regenerate the engine calibration table of docs/models.md
+	$(BIN)/python scripts/engine_calibration.py --sensitivity --write docs/models.md
 
 clean:  ## remove the virtual environment and caches
 	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -1,6 +1,6 @@
 """Engine calibration table: the vehicle's engine beside the TM 102610 deck, and (T - D)/W.
 
-Regenerates the calibration tables of docs/models-propulsion.md from a vehicle file:
+Regenerates the calibration tables of docs/models.md from a vehicle file:
 
 1. On the q = 2000 lbf/ft^2 line at M 3, 3.5, 4, 6, 8, 10, 15, 20, 25: both modes' thrust
    coefficient (as the TM does, T/q in ft^2) and Isp beside the digitized TM 102610 hydrogen
@@ -21,7 +21,7 @@ Regenerates the calibration tables of docs/models-propulsion.md from a vehicle f
 Usage::
 
     python scripts/engine_calibration.py [--vehicle configs/vehicles/winged-cone.yaml]
-                                         [--write docs/models-propulsion.md] [--sensitivity]
+                                         [--write docs/models.md] [--sensitivity]
 
 ``--write`` replaces the text between the markers ``<!-- engine-calibration:begin -->`` and
 ``<!-- engine-calibration:end -->`` of that file.
@@ -184,7 +184,7 @@ def boundary_ascent(vehicle, atm, n: int = 600, passes: int = 6) -> dict:
 
 
 def report(vehicle_path: Path) -> str:
-    """The Markdown block for docs/models-propulsion.md."""
+    """The Markdown block for docs/models.md."""
     config = load_vehicle_file(vehicle_path)
     atm = standard_atmosphere()
     vehicle = config.to_domain(vehicle_path.parent, atm)

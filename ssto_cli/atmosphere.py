@@ -28,7 +28,7 @@ Range of validity
   (integrated down from the top) by 8 % at 500 km; hence the top at 300 km.
 - Smooth model: -2 km to 200 km; arguments outside are clamped (every quantity holds its
   boundary value). Its departure from the exact form is measured by :func:`smooth_model_error`
-  and stated in ``docs/models-atmosphere.md``.
+  and stated in ``docs/models.md``.
 - Speed of sound is not defined by the standard above 86 km (it is tabulated only below).
   Here it is sqrt(gamma R* T / M0) with the kinetic temperature T there: the standard's
   Eq. (50) continued with T in place of T_M.
@@ -39,7 +39,7 @@ U.S. Standard Atmosphere, 1976, NOAA-S/T 76-1562 (NASA-TM-X-74335), Washington, 
 defining constants (its Table 2), layer bases and lapse rates (Table 4), the temperature
 structure above 86 km (Table 5 and Eqs. (25)-(32)), molecular-weight ratios 80-86 km
 (Table 8), printed values (Table I). Equation numbers as in that document, Part 1. Every
-constant is listed again, with its source, in ``docs/models-atmosphere.md``.
+constant is listed again, with its source, in ``docs/models.md``.
 """
 
 from __future__ import annotations

@@ -64,7 +64,7 @@ def atm():
 def test_exact_form_matches_table_i(row):
     """Tolerances from the CSV header: below 86 km rtol 1e-4 (p, rho) and 0.01 K; above,
     1e-3 (four printed digits). Pressure above 86 km is hydrostatic, not the standard's
-    species sum: 5e-3 there (documented in docs/models-atmosphere.md)."""
+    species sum: 5e-3 there (documented in docs/models.md)."""
     z = float(row["z_m"])
     s = us76(z)
     closed_form = z <= 86_000.0

@@ -110,3 +110,25 @@ def test_rates_build_symbolically():
     np.testing.assert_allclose(
         np.array(f(x0, u0)).ravel(), np.array(model.rates(*x0, *u0, mode=0), float), rtol=1e-14
     )
+
+
+def test_energy_rate_identity_on_random_states(paper_model):
+    """dE/dt from Eq. (1) by the chain rule equals V (T cos(alpha) - D)/m (Eq. 8's slow rate)."""
+    model = paper_model
+    rng = np.random.default_rng(7)
+    n = 500
+    v = rng.uniform(900, 7800, n)
+    gam = rng.uniform(-0.2, 0.3, n)
+    r = R_E + rng.uniform(10e3, 100e3, n)
+    m = rng.uniform(5e4, 1.3e5, n)
+    alpha = rng.uniform(0, np.radians(12), n)
+    eta_ab, eta_r = rng.uniform(0, 1, n), rng.uniform(0, 1, n)
+    for mode in (0, 1):
+        rates = model.rates(v, gam, r, m, alpha, eta_ab, eta_r, mode)
+        de_chain = v * rates.speed + MU / r**2 * rates.radius
+        f = model.forces(v, r, alpha, eta_ab, eta_r, mode)
+        de_slow = model.energy_rate(v, m, f.thrust, f.drag, alpha)
+        scale = np.abs(de_slow).max()
+        assert np.all(f.thrust > 0) or mode == 0
+        np.testing.assert_allclose(de_chain, de_slow, rtol=1e-10, atol=1e-10 * scale)
+        assert np.all(rates.mass <= 0)

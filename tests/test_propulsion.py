@@ -83,7 +83,7 @@ QUICK_CHECK = {
 def test_cycle_reproduces_quick_check(mode):
     # Tolerance 1.5 %: the quick check does not state its ramjet combustor-entry Mach (0.45
     # reproduces it to 0.3 %); the scramjet values differ by up to 1.1 % at M 6, a detail of
-    # that calculation not given (docs/models-propulsion.md).
+    # that calculation not given (docs/models.md).
     cycle = _quick_check_cycle()
     machs = np.array([3.0, 4.0, 5.0, 6.0])
     h = np.array([_altitude_on_q_line_exact(m) for m in machs])

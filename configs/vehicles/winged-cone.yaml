@@ -1,7 +1,7 @@
 # The representative aerospace plane of the paper: winged-cone aerodynamics (NASA TM 102610)
 # and a two-mode ramjet/scramjet hydrogen engine from a first-order one-dimensional cycle
 # (Heiser and Pratt 1994, ch. 5). Every number, its source and the calibration rationale:
-# docs/models-propulsion.md. Units: any pint unit of the right dimension.
+# docs/models.md. Units: any pint unit of the right dimension.
 name: winged-cone
 description: >-
   Winged-cone SSTO aerospace plane, S_ref 6000 ft^2; ramjet/scramjet cycle calibrated so that

@@ -9,7 +9,7 @@ is an error naming the field and the dimension it wants. Dimensionless values (M
 efficiencies, ratios of specific heats, fuel-air ratios, C_T widths) are bare numbers.
 
 Layout (``configs/vehicles/winged-cone.yaml`` is the worked example; the meaning of each engine
-constant is in ``docs/models-propulsion.md``)::
+constant is in ``docs/models.md``)::
 
     name: winged-cone
     reference_area: "6000 ft**2"

@@ -4,7 +4,7 @@ The paper's engine is "a ramjet with either subsonic or supersonic combustion", 
 mutually exclusive, from "a one-dimensional thermodynamic analysis" that "provides maximum
 thrust T_max_ab and the corresponding fuel specific impulse Isp_ab"; "the specific impulse of
 each individual propulsion mode is assumed not to be affected by throttling". Its data are not
-public, so this module builds a representative engine (docs/models-propulsion.md):
+public, so this module builds a representative engine (docs/models.md):
 
 :class:`RamScramCycle`
     The first-order one-dimensional cycle analysis of Heiser and Pratt, *Hypersonic
