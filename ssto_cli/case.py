@@ -36,7 +36,7 @@ __all__ = [
     "Transcription",
 ]
 
-Transcription = Literal["hermite-simpson", "trapezoid", "radau"]
+Transcription = Literal["hermite-simpson", "trapezoid"]
 """Direct-collocation transcriptions the optimizer offers."""
 
 CONSTRAINT_NAMES: tuple[str, ...] = ("dynamic_pressure", "axial_load", "normal_load", "heating")

@@ -517,7 +517,7 @@ class NumericsConfig(_Section):
     )
     max_iterations: Count = 3000
     max_refinements: Count = 5
-    transcription: Literal["hermite-simpson", "trapezoid", "radau"] = "hermite-simpson"
+    transcription: Literal["hermite-simpson", "trapezoid"] = "hermite-simpson"
 
     @field_validator("mesh_nodes")
     @classmethod
