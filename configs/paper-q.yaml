@@ -43,6 +43,6 @@ guidance:
 numerics:
   transcription: hermite-simpson
   mesh_nodes: 60
-  tolerance: 1.0e-6                   # relative state error between nodes
+  tolerance: 1.0e-5                   # relative state error between nodes
   max_iterations: 3000
   max_refinements: 5

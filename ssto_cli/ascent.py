@@ -29,7 +29,6 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
@@ -37,9 +36,29 @@ from ssto_cli import ocp, orbit
 from ssto_cli.case import Case
 from ssto_cli.dynamics import AscentModel
 
-__all__ = ["AscentProblem", "build_ascent", "initial_guess", "trajectory_arrays", "fuel_to_mach"]
+__all__ = [
+    "AscentProblem",
+    "ConstraintArc",
+    "active_flags",
+    "build_ascent",
+    "constraint_arcs",
+    "initial_guess",
+    "trajectory_arrays",
+]
+
+CONTROL_SMOOTHING = 1e-4
+"""Weight of the control-difference regularization of :class:`ssto_cli.ocp.Phase`. On the
+scaled objective (mass in orbit / (0.1 m0)) a jump of alpha by 2 deg between neighbouring
+control points costs about 0.6 kg; a smooth control on a converged mesh costs well under 1 kg
+in all. Without it the optimum chatters between alpha = 0 and 2 deg on the q and 1 g arcs."""
 
 STATE_NAMES = ("speed", "flight_path_angle", "altitude", "mass")
+
+TIME_PENALTY = 0.01
+"""kg/s added to the objective per second of flight. Without it the problem has a flat
+direction: after a zoom climb the vehicle can coast for hundreds of seconds just under the edge
+of the atmosphere (where drag is nil) at no cost in Eq. (4), which slows IPOPT and inflates the
+mesh. 0.01 kg/s costs about 10 kg (0.02 % of the mass in orbit) over a 1000 s ascent."""
 CONTROL_NAMES = ("alpha", "eta_ab", "eta_r")
 
 
@@ -194,6 +213,7 @@ def build_ascent(case: Case, model: AscentModel) -> AscentProblem:
                 ),
                 final_bounds={"altitude": (tg.atmosphere_edge,) * 2} if last else {},
                 duration_scale=300.0,
+                control_smoothing=CONTROL_SMOOTHING,
             )
         )
 
@@ -205,7 +225,7 @@ def build_ascent(case: Case, model: AscentModel) -> AscentProblem:
 
     def objective(ends: list[ocp.PhaseEnds]) -> Any:
         e = ends[-1]
-        return -orbit.mass_in_orbit(
+        return TIME_PENALTY * e.tf - orbit.mass_in_orbit(
             e.final("mass"),
             e.final("speed"),
             e.final("flight_path_angle"),
@@ -333,16 +353,41 @@ def initial_guess(ap: AscentProblem, samples: int = 120) -> list[ocp.PhaseGuess]
     return guesses
 
 
+TRAJECTORY_UNITS: dict[str, tuple[str, str]] = {
+    "time": ("s", "time since the initial state"),
+    "velocity": ("m/s", "speed V"),
+    "flight_path_angle": ("rad", "flight-path angle gamma"),
+    "altitude": ("m", "geometric altitude h = r - R_E"),
+    "mass": ("kg", "vehicle mass m"),
+    "alpha": ("rad", "angle of attack"),
+    "throttle_airbreather": ("1", "air-breather throttle eta_ab"),
+    "throttle_rocket": ("1", "rocket throttle eta_r"),
+    "mode": ("1", "air-breathing mode index (0 ramjet, 1 scramjet)"),
+    "mach": ("1", "Mach number"),
+    "dynamic_pressure": ("Pa", "dynamic pressure q = rho V^2 / 2 (Eq. 5)"),
+    "axial_load": ("g0", "axial load factor a (Eq. 6a)"),
+    "normal_load": ("g0", "normal load factor n (Eq. 6b)"),
+    "heating": ("W/m**2", "heating rate Q = K sqrt(rho) V^3 (Eq. 7)"),
+    "energy": ("J/kg", "specific energy E = V^2/2 - mu/r"),
+    "thrust": ("N", "thrust T (Eq. 2a)"),
+    "drag": ("N", "drag D"),
+    "lift": ("N", "lift L"),
+    "mass_flow": ("kg/s", "propellant mass flow -dm/dt"),
+}
+"""Units and descriptions of :func:`trajectory_arrays` (plus ``active_*`` flags, unit 1)."""
+
+ACTIVE_FRACTION = 0.995
+"""A limit counts as active where the constraint is within 0.5 % of it."""
+
+
 def trajectory_arrays(ap: AscentProblem, solution: ocp.Solution, per_segment: int = 2) -> dict:
-    """The solved trajectory and its derived quantities, sampled on each phase's mesh.
+    """The solved trajectory and its derived quantities, ``per_segment`` samples per segment.
 
     Returns
     -------
     dict
-        name -> numpy array (SI): time, speed, flight_path_angle, altitude, mass, alpha,
-        eta_ab, eta_r, mode, mach, dynamic_pressure, axial_load, normal_load, heating_rate,
-        specific_energy, thrust, drag, lift and an ``active_*`` flag per enabled constraint
-        (within 0.5 % of its limit).
+        name -> numpy array (SI), names and units as in :data:`TRAJECTORY_UNITS`, and an
+        ``active_<constraint>`` flag (1.0/0.0) per enabled limit: within 0.5 % of it.
     """
     model, case = ap.model, ap.case
     cols: dict[str, list[np.ndarray]] = {}
@@ -359,20 +404,20 @@ def trajectory_arrays(ap: AscentProblem, solution: ocp.Solution, per_segment: in
         axial, normal = model.load_factors(f.thrust, f.lift, f.drag, alpha, m)
         values = {
             "time": t,
-            "speed": v,
+            "velocity": v,
             "flight_path_angle": gam,
             "altitude": h,
             "mass": m,
             "alpha": alpha,
-            "eta_ab": eta_ab,
-            "eta_r": eta_r,
+            "throttle_airbreather": eta_ab,
+            "throttle_rocket": eta_r,
             "mode": np.full(t.shape, mode, dtype=float),
             "mach": fc.mach,
             "dynamic_pressure": fc.dynamic_pressure,
             "axial_load": axial,
             "normal_load": normal,
-            "heating_rate": model.heating_rate(v, r),
-            "specific_energy": model.specific_energy(v, r),
+            "heating": model.heating_rate(v, r),
+            "energy": model.specific_energy(v, r),
             "thrust": f.thrust,
             "drag": f.drag,
             "lift": f.lift,
@@ -381,39 +426,66 @@ def trajectory_arrays(ap: AscentProblem, solution: ocp.Solution, per_segment: in
         for k, val in values.items():
             cols.setdefault(k, []).append(np.broadcast_to(np.asarray(val, float), t.shape))
     out = {k: np.concatenate(v) for k, v in cols.items()}
-    cons = case.constraints
-    for key, val in (
-        ("dynamic_pressure", out["dynamic_pressure"]),
-        ("axial_load", np.abs(out["axial_load"])),
-        ("normal_load", np.abs(out["normal_load"])),
-        ("heating", out["heating_rate"]),
-    ):
-        c = getattr(cons, key)
-        if c.enabled:
-            out[f"active_{key}"] = (val >= 0.995 * c.limit).astype(float)
+    out.update(active_flags(out, case))
     return out
 
 
-def fuel_to_mach(arrays: dict, mach: float) -> float:
-    """Propellant burned from the start until Mach ``mach`` is first reached, kg (nan if never).
+def _limited(arrays: dict, case: Case) -> list[tuple[str, np.ndarray, float]]:
+    cons = case.constraints
+    items = []
+    for key, name in (
+        ("dynamic_pressure", "dynamic_pressure"),
+        ("axial_load", "axial_load"),
+        ("normal_load", "normal_load"),
+        ("heating", "heating"),
+    ):
+        c = getattr(cons, key)
+        if c.enabled and name in arrays:
+            items.append((key, np.abs(np.asarray(arrays[name])), c.limit))
+    return items
 
-    Mach and mass are interpolated linearly between samples at the first crossing.
+
+def active_flags(arrays: dict, case: Case) -> dict[str, np.ndarray]:
+    """``active_<constraint>``: 1.0 where an enabled limit is within 0.5 % of its value."""
+    return {
+        f"active_{key}": (val >= ACTIVE_FRACTION * lim).astype(float)
+        for key, val, lim in _limited(arrays, case)
+    }
+
+
+@dataclass(frozen=True)
+class ConstraintArc:
+    """A stretch of the trajectory that rides a limit."""
+
+    constraint: str
+    mach_start: float
+    mach_end: float
+    time_start: float
+    time_end: float
+
+
+def constraint_arcs(arrays: dict, case: Case, min_duration: float = 5.0) -> list[ConstraintArc]:
+    """The arcs on which each enabled limit is active, in time order.
+
+    A limit is active within 0.5 % of its value; consecutive active samples, and gaps shorter
+    than ``min_duration`` seconds, form one arc; arcs shorter than ``min_duration`` are dropped
+    (a limit merely touched).
     """
-    m_arr, mass = arrays["mach"], arrays["mass"]
-    idx = np.flatnonzero(m_arr >= mach)
-    if idx.size == 0:
-        return float("nan")
-    i = int(idx[0])
-    if i == 0:
-        return 0.0
-    w = (mach - m_arr[i - 1]) / (m_arr[i] - m_arr[i - 1])
-    return float(mass[0] - (mass[i - 1] + w * (mass[i] - mass[i - 1])))
-
-
-def symbolic_check(ap: AscentProblem) -> None:
-    """Build each phase's CasADi functions once (fails early on a model that is not symbolic)."""
-    for ph in ap.problem.phases:
-        fns = ph.functions()
-        x = ca.DM([1000.0, 0.0, 25_000.0, 1e5])
-        u = ca.DM([0.03, 1.0, 0.0])
-        fns["f"](x, u)
+    t = np.asarray(arrays["time"])
+    mach = np.asarray(arrays["mach"])
+    arcs: list[ConstraintArc] = []
+    for key, val, lim in _limited(arrays, case):
+        on = val >= ACTIVE_FRACTION * lim
+        runs: list[list[int]] = []
+        for i in np.flatnonzero(on):
+            if runs and (i == runs[-1][1] + 1 or t[i] - t[runs[-1][1]] <= min_duration):
+                runs[-1][1] = int(i)
+            else:
+                runs.append([int(i), int(i)])
+        for a, b in runs:
+            if t[b] - t[a] >= min_duration:
+                arcs.append(
+                    ConstraintArc(key, float(mach[a]), float(mach[b]), float(t[a]), float(t[b]))
+                )
+    arcs.sort(key=lambda arc: arc.time_start)
+    return arcs

@@ -88,3 +88,24 @@ def test_casadi_and_numpy_agree_and_blend_is_twice_differentiable():
     for end in (1e-9, 1 - 1e-9):
         d1, d2 = g(end)
         assert abs(float(d1)) < 1e-6 and abs(float(d2)) < 1e-6
+
+
+def test_convex_continuation_makes_drag_convex_and_keeps_the_fit_above():
+    raw = WingedConeAero("tm-fit")
+    conv = WingedConeAero("tm-fit", convex_below=np.radians(1.8))
+    a = np.radians(np.linspace(0, 12, 1201))
+    for mach in (3.0, 4.0, 6.0, 8.0, 10.0, 20.0):
+        cd_raw, cd = raw.drag_coefficient(mach, a), conv.drag_coefficient(mach, a)
+        d2 = np.diff(cd, 2)
+        assert np.all(d2 > -1e-12), f"C_D not convex in alpha at M {mach}"
+        above = a >= np.radians(1.8)
+        np.testing.assert_array_equal(cd[above], cd_raw[above])
+        # the published fit is concave at small alpha below M 10 (the reason for the option)
+        if mach < 6:
+            assert np.diff(cd_raw, 2)[:50].min() < 0
+    # C2 at the junction: compare one-sided second differences
+    h = np.radians(1e-3)
+    a0 = np.radians(1.8)
+    left = conv.drag_coefficient(4.0, np.array([a0 - 2 * h, a0 - h, a0 - 1e-12]))
+    right = conv.drag_coefficient(4.0, np.array([a0, a0 + h, a0 + 2 * h]))
+    assert np.diff(left, 2)[0] == pytest.approx(np.diff(right, 2)[0], rel=1e-2)

@@ -39,7 +39,8 @@ def test_minimum_energy_double_integrator(transcription):
         tolerance=1e-7,
     )
     assert sol.success, sol.message
-    assert sol.objective == pytest.approx(6.0, rel=1e-4)
+    # the trapezoid is second order: its quadrature of u^2 carries an O(h^2) error
+    assert sol.objective == pytest.approx(6.0, rel=1e-5 if transcription != "trapezoid" else 5e-4)
     t, x, u = sol.phases[0].sample(3)
     # trapezoidal controls are first order at the ends (Betts 2010, 4.6.3)
     np.testing.assert_allclose(

@@ -13,6 +13,8 @@ aero:
   model: winged-cone-tm-fit           # Keshmiri et al. 2005 fits, TM-fit above M 6-10
   alpha_range: ["0 deg", "12 deg"]    # range of the fits
   blend_mach: [6.0, 10.0]             # polynomial -> TM-fit blend
+  convex_below: "1.8 deg"             # the published C_D fit is concave below ~1.6 deg: continue
+                                      # it quadratically from 1.8 deg (docs/models.md, section 3)
 
 engine:
   cycle:

@@ -153,11 +153,16 @@ class AeroConfig(_Section):
         Angle-of-attack range of the winged-cone fits (default: the module's 0-12 deg).
     blend_mach
         Mach range of the TM-fit blend (default: the module's M 6-10).
+    convex_below
+        Angle of attack below which the polynomial drag fit is continued by its quadratic
+        Taylor expansion, making it convex (``WingedConeAero.convex_below``); absent: the
+        fit as published.
     """
 
     model: str = Field(min_length=1)
     alpha_range: tuple[Angle, Angle] | None = None
     blend_mach: tuple[PositiveNumber, PositiveNumber] | None = None
+    convex_below: Angle | None = None
 
     @model_validator(mode="after")
     def _known_model(self) -> AeroConfig:
@@ -168,6 +173,7 @@ class AeroConfig(_Section):
             )
         if self.model.lower().endswith(".csv") and (
             self.alpha_range is not None or self.blend_mach is not None
+            or self.convex_below is not None
         ):
             raise ValueError("alpha_range and blend_mach apply to the winged-cone models only")
         if self.alpha_range is not None and not self.alpha_range[0] < self.alpha_range[1]:
@@ -409,6 +415,8 @@ class VehicleConfig(_Section):
                 extra.update(alpha_min=a.alpha_range[0], alpha_max=a.alpha_range[1])
             if a.blend_mach is not None:
                 extra.update(blend_mach=tuple(a.blend_mach))
+            if a.convex_below is not None:
+                extra.update(convex_below=a.convex_below)
             return WingedConeAero(variant=AERO_MODELS[a.model], **extra)  # type: ignore[arg-type]
         return read_aero_deck(Path(base_dir) / a.model).to_model()
 

@@ -168,6 +168,7 @@ class TranscribedProblem:
         ends: list[PhaseEnds] = []
         t0: Any = 0.0
         cost: Any = 0.0
+        smoothing: Any = 0.0
 
         def add(kind, name, p, expr, lo, hi, tau, scale, units=""):
             nonlocal row
@@ -228,6 +229,9 @@ class TranscribedProblem:
                             c.units,
                         )
             cost = cost + ex.running_cost
+            if ph.control_smoothing > 0.0 and lay.n_controls > 1:
+                du = us[:, 1:] - us[:, :-1]
+                smoothing = smoothing + ph.control_smoothing * ca.sumsqr(du)
             tf = t0 + dur
             ends.append(PhaseEnds(x[:, 0], x[:, -1], t0, tf, ph.state_names))
             t0 = tf
@@ -258,7 +262,9 @@ class TranscribedProblem:
                 bc.scale,
             )
         self.ends = ends
-        objective = (prob.objective(ends) + cost) / prob.objective_scale
+        # the smoothing term is in scaled units already; it is not part of the reported objective
+        objective = (prob.objective(ends) + cost) / prob.objective_scale + smoothing
+        self._objective_value = ca.Function("objective", [z], [prob.objective(ends) + cost])
         self.nlp = {"x": z, "f": objective, "g": ca.vertcat(*g_parts)}
         self.lbz, self.ubz = lbz, ubz
         self.lbg = np.concatenate(lbg) if lbg else np.zeros(0)
@@ -399,7 +405,7 @@ def solve_nlp(
         success=success,
         status=status,
         message=message,
-        objective=float(res["f"]) * tp.problem.objective_scale,
+        objective=float(tp._objective_value(res["x"])),
         iterations=int(stats.get("iter_count", 0)),
         wall_time=wall,
         meshes=[m.copy() for m in tp.meshes],

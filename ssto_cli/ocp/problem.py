@@ -149,6 +149,13 @@ class Phase:
         Optional running cost ``lagrange(x, u) -> SX`` added to the objective (minimized).
     duration_scale
         Nominal duration (defaults to the midpoint of finite bounds, else 1).
+    control_smoothing
+        Weight w of a regularizing term w * sum_k ((u_{k+1} - u_k)/scale)^2 over consecutive
+        control points, added to the (scaled) objective. Collocation of a path-constrained or
+        singular arc leaves the controls between the nodes nearly free, and the NLP optimum
+        then chatters (bang-bang from point to point); the term removes that. For a smooth
+        control the differences shrink with the segment length, so the term vanishes as the
+        mesh is refined. 0 (the default) turns it off.
     """
 
     name: str
@@ -161,6 +168,7 @@ class Phase:
     final_bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
     lagrange: Callable[[Any, Any], Any] | None = None
     duration_scale: float | None = None
+    control_smoothing: float = 0.0
 
     def __post_init__(self) -> None:
         names = [v.name for v in self.states]

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -11,7 +11,7 @@ from ssto_cli.ocp.nlp import PhaseGuess, SolverOptions, solve_nlp, transcribe
 from ssto_cli.ocp.problem import Problem
 from ssto_cli.ocp.solution import Solution
 from ssto_cli.ocp.transcription import TRANSCRIPTIONS, Transcription
-from ssto_cli.ocp.verify import mesh_errors
+from ssto_cli.ocp.verify import mesh_errors, segment_path_violations
 
 __all__ = ["uniform_mesh", "refine_mesh", "solve"]
 
@@ -27,13 +27,13 @@ def refine_mesh(mesh: np.ndarray, errors: np.ndarray, tolerance: float, order: i
     """Split each segment whose error exceeds ``tolerance``.
 
     A segment of error e is split into ceil((e/tol)^(1/(order+1))) equal parts, at least two
-    and at most five: the local error of a scheme of global order p falls as h^(p+1).
+    and at most eight: the local error of a scheme of global order p falls as h^(p+1).
     """
     new = [mesh[0]]
     for k, e in enumerate(errors):
         a, b = mesh[k], mesh[k + 1]
         if e > tolerance:
-            parts = int(np.clip(math.ceil((e / tolerance) ** (1.0 / (order + 1))), 2, 5))
+            parts = int(np.clip(math.ceil((e / tolerance) ** (1.0 / (order + 1))), 2, 8))
             new.extend(a + (b - a) * np.arange(1, parts) / parts)
         new.append(b)
     return np.asarray(new)
@@ -47,10 +47,12 @@ def solve(
     segments: int | Sequence[int] = 20,
     meshes: Sequence[np.ndarray] | None = None,
     tolerance: float = 1e-6,
+    path_tolerance: float = 1e-3,
     max_refinements: int = 5,
     max_nodes: int = 2000,
     options: SolverOptions | None = None,
     warm: Solution | None = None,
+    progress: Callable[[dict[str, float]], None] | None = None,
 ) -> Solution:
     """Solve an optimal-control problem by direct collocation with mesh refinement.
 
@@ -68,6 +70,9 @@ def solve(
         Explicit first meshes (normalized node times), instead of ``segments``.
     tolerance
         Target relative local error of every segment; refinement stops below it.
+    path_tolerance
+        Largest relative path-constraint violation between collocation points; segments
+        above it are split too (their error counts as twice ``tolerance``).
     max_refinements
         Refinement passes after the first solve (0: no refinement, but errors are measured).
     max_nodes
@@ -77,6 +82,9 @@ def solve(
     warm
         A solution of the same problem on the same meshes to warm-start from (primal and
         dual); ignored if the meshes differ.
+    progress
+        Called after each pass with that pass's record (pass, nodes, iterations, max_error,
+        max_path_violation, wall_time).
 
     Returns
     -------
@@ -128,17 +136,27 @@ def solve(
         total_wall += sol.wall_time
         errors = [mesh_errors(ps) for ps in sol.phases]
         max_err = float(max(e.max() for e in errors))
+        path_viol = [segment_path_violations(ps) for ps in sol.phases]
+        max_path = float(max(v.max() for v in path_viol))
         history.append(
             {
                 "pass": it,
                 "nodes": float(sum(len(m) for m in meshes)),
                 "iterations": float(sol.iterations),
                 "max_error": max_err,
+                "max_path_violation": max_path,
                 "wall_time": sol.wall_time,
             }
         )
-        if not sol.success or max_err <= tolerance or it == max_refinements:
+        if progress is not None:
+            progress(history[-1])
+        converged = max_err <= tolerance and max_path <= path_tolerance
+        if not sol.success or converged or it == max_refinements:
             break
+        errors = [
+            np.where(v > path_tolerance, np.maximum(e, 2.0 * tolerance), e)
+            for e, v in zip(errors, path_viol, strict=True)
+        ]
         new = [refine_mesh(m, e, tolerance, tr.order) for m, e in zip(meshes, errors, strict=True)]
         if max(len(m) for m in new) > max_nodes:
             sol.message += f"; mesh refinement stopped at the {max_nodes}-node limit"
@@ -151,6 +169,7 @@ def solve(
     sol.wall_time = total_wall
     final_err = history[-1]["max_error"]
     sol.stats["max_mesh_error"] = final_err
+    sol.stats["max_path_violation_between_nodes"] = history[-1]["max_path_violation"]
     if sol.success and final_err > tolerance:
         sol.success = False
         sol.message += (

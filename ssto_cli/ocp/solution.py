@@ -79,10 +79,21 @@ class PhaseSolution:
         """End time."""
         return float(self.t[-1])
 
-    def interpolate(self, t: Any) -> tuple[np.ndarray, np.ndarray]:
-        """States (nx, n) and controls (nu, n) at times ``t``, as the transcription sees them."""
+    def interpolate(self, t: Any, clip: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """States (nx, n) and controls (nu, n) at times ``t``, as the transcription sees them.
+
+        With ``clip`` (the default) the control interpolant is clipped to the controls'
+        bounds: a quadratic through a bang-bang switch overshoots its bound between the
+        collocation points, a value no actuator would give. The mesh-error estimate, the
+        re-integration and the between-node checks all use the clipped controls.
+        """
         t = np.clip(np.atleast_1d(np.asarray(t, float)), self.t0, self.tf)
-        return self.transcription.interpolate(self.t, self.x, self.xdot, self.t_controls, self.u, t)
+        x, u = self.transcription.interpolate(self.t, self.x, self.xdot, self.t_controls, self.u, t)
+        if not clip:
+            return x, u
+        lo = np.array([v.lower for v in self.phase.controls])[:, None]
+        hi = np.array([v.upper for v in self.phase.controls])[:, None]
+        return x, np.clip(u, lo, hi)
 
     def sample(self, per_segment: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Times, states and controls on a grid of ``per_segment`` points per segment."""

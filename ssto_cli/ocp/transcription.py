@@ -118,6 +118,17 @@ class Transcription(ABC):
         """Time derivative of the interpolated states at ``t``, (nx, len(t))."""
 
 
+MAP_THREADS = 2
+"""Threads over which the point-wise model evaluations of a phase are spread (``map``)."""
+
+
+def _map(fn: ca.Function, n: int) -> ca.Function:
+    """``fn`` evaluated at ``n`` points, on :data:`MAP_THREADS` threads when n is large."""
+    if MAP_THREADS > 1 and n >= 16:
+        return fn.map(n, "thread", MAP_THREADS)
+    return fn.map(n)
+
+
 def _segment(t_nodes: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     k = np.clip(np.searchsorted(t_nodes, t, side="right") - 1, 0, len(t_nodes) - 2)
     h = t_nodes[k + 1] - t_nodes[k]
@@ -145,10 +156,10 @@ class HermiteSimpson(Transcription):
         h = duration * ca.DM(np.diff(tau)).T  # (1, N)
         u_nodes = u[:, 0::2]
         u_mid = u[:, 1::2]
-        f, g, lk = fns["all"].map(n + 1)(x, u_nodes)
+        f, g, lk = _map(fns["all"], n + 1)(x, u_nodes)
         hh = ca.repmat(h, nx, 1)
         x_mid = 0.5 * (x[:, :-1] + x[:, 1:]) + hh / 8.0 * (f[:, :-1] - f[:, 1:])
-        f_mid, g_mid, lm = fns["all"].map(n)(x_mid, u_mid)
+        f_mid, g_mid, lm = _map(fns["all"], n)(x_mid, u_mid)
         defects = x[:, 1:] - x[:, :-1] - hh / 6.0 * (f[:, :-1] + 4.0 * f_mid + f[:, 1:])
         defects = defects / ca.repmat(ca.DM(x_scale), 1, n)
         tau_mid = 0.5 * (tau[:-1] + tau[1:])
@@ -199,7 +210,7 @@ class Trapezoid(Transcription):
         n = len(tau) - 1
         nx = x.shape[0]
         h = duration * ca.DM(np.diff(tau)).T
-        f, g, lk = fns["all"].map(n + 1)(x, u)
+        f, g, lk = _map(fns["all"], n + 1)(x, u)
         hh = ca.repmat(h, nx, 1)
         defects = x[:, 1:] - x[:, :-1] - hh / 2.0 * (f[:, :-1] + f[:, 1:])
         defects = defects / ca.repmat(ca.DM(x_scale), 1, n)

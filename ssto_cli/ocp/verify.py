@@ -22,7 +22,7 @@ from scipy.integrate import solve_ivp
 from ssto_cli.ocp.problem import Problem
 from ssto_cli.ocp.solution import PhaseSolution, Solution, Violation
 
-__all__ = ["VerificationReport", "mesh_errors", "verify"]
+__all__ = ["VerificationReport", "mesh_errors", "segment_path_violations", "verify"]
 
 # 5-point Gauss-Legendre rule on [0, 1]
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(5)
@@ -52,6 +52,30 @@ def mesh_errors(ps: PhaseSolution) -> np.ndarray:
     return (integral / (w[:, None] + 1.0)).max(axis=0)
 
 
+def segment_path_violations(ps: PhaseSolution, samples_per_segment: int = 10) -> np.ndarray:
+    """Largest relative path-constraint violation inside each segment, (N,) (0 if none).
+
+    Relative to the bound's magnitude (or the constraint's scale for a zero bound). Used by
+    mesh refinement: a segment whose interpolated controls overshoot a limit between the
+    collocation points is split even when its state error is small.
+    """
+    n = len(ps.t) - 1
+    if not ps.phase.path:
+        return np.zeros(n)
+    g = ps.phase.functions()["g"]
+    s = (np.arange(1, samples_per_segment) / samples_per_segment)[None, :]
+    t = (ps.t[:-1, None] + np.diff(ps.t)[:, None] * s).ravel()
+    x, u = ps.interpolate(t)
+    gv = np.asarray(g.map(len(t))(x, u), float)
+    worst = np.zeros(len(t))
+    for j, c in enumerate(ps.phase.path):
+        for bound, sign in ((c.upper, 1.0), (c.lower, -1.0)):
+            if np.isfinite(bound):
+                denom = abs(bound) if bound != 0 else c.scale
+                worst = np.maximum(worst, sign * (gv[j] - bound) / denom)
+    return worst.reshape(n, samples_per_segment - 1).max(axis=1).clip(min=0.0)
+
+
 @dataclass
 class VerificationReport:
     """What the independent re-integration found.
@@ -59,7 +83,9 @@ class VerificationReport:
     Attributes
     ----------
     max_state_error
-        Largest |x_simulated - x_collocated| / scale over all states and sample times.
+        Largest |x_simulated - x_collocated| / scale over all states and sample times, the
+        simulation restarted from the collocated state at every node (the local error of the
+        transcription, which open-loop instability does not amplify).
     worst_state
         Name of the state where it occurs, and ``worst_state_time`` when.
     max_state_error_abs
@@ -81,9 +107,15 @@ class VerificationReport:
     passed: bool = True
     message: str = ""
     max_path_violation: float = 0.0
+    open_loop_drift: float = float("nan")
+    """Largest state error (of scale) when the whole trajectory is flown open loop from its
+    initial state, without restarts: it includes the growth of errors by any unstable
+    dynamics (for an ascent, the phugoid), so it is reported, not judged."""
 
 
-def _simulate_phase(ps: PhaseSolution, x0: np.ndarray, rtol: float, atol_scale: float):
+def _simulate_phase(
+    ps: PhaseSolution, x0: np.ndarray, rtol: float, atol_scale: float, restart: bool = False
+):
     fns = _phase_functions(ps)
     f = fns["f"]
     scale = np.array([v.scale for v in ps.phase.states])
@@ -100,6 +132,8 @@ def _simulate_phase(ps: PhaseSolution, x0: np.ndarray, rtol: float, atol_scale: 
         if b <= a:
             continue
         te = a + (b - a) * np.array([0.25, 0.5, 0.75, 1.0])
+        if restart:
+            x = ps.x[:, k]
         sol = solve_ivp(
             rhs, (a, b), x, method="DOP853", t_eval=te, rtol=rtol, atol=atol_scale * scale
         )
@@ -140,14 +174,15 @@ def verify(
         Points per segment at which the path constraints are sampled.
     """
     worst = (0.0, "", float("nan"), 0.0)
+    drift = 0.0
     x0 = solution.phases[0].x[:, 0]
     viols: list[Violation] = []
     for p, ps in enumerate(solution.phases):
         if p > 0 and not problem.link_states:
             x0 = ps.x[:, 0]
-        t_sim, x_sim = _simulate_phase(ps, x0, rtol, rtol)
-        x_col, _ = ps.interpolate(t_sim)
         scale = np.array([v.scale for v in ps.phase.states])[:, None]
+        t_sim, x_sim = _simulate_phase(ps, x0, rtol, rtol, restart=True)
+        x_col, _ = ps.interpolate(t_sim)
         err = np.abs(x_sim - x_col) / scale
         i, k = np.unravel_index(int(np.argmax(err)), err.shape)
         if err[i, k] > worst[0]:
@@ -157,7 +192,10 @@ def verify(
                 float(t_sim[k]),
                 float(err[i, k] * scale[i, 0]),
             )
-        x0 = x_sim[:, -1]
+        t_ol, x_ol = _simulate_phase(ps, x0, rtol, rtol, restart=False)
+        x_col, _ = ps.interpolate(t_ol)
+        drift = max(drift, float(np.max(np.abs(x_ol - x_col) / scale)))
+        x0 = x_ol[:, -1]
         if ps.phase.path:
             g = ps.phase.functions()["g"]
             t, x, u = ps.sample(samples_per_segment)
@@ -188,7 +226,7 @@ def verify(
     passed = worst[0] <= state_tolerance and max_path <= path_tolerance
     parts = [
         f"re-integrated state error {worst[0]:.2e} of scale (worst: {worst[1]} at t = "
-        f"{worst[2]:.4g} s)"
+        f"{worst[2]:.4g} s; open-loop drift {drift:.2e})"
     ]
     if viols:
         parts.append("between nodes: " + viols[0].describe())
@@ -199,5 +237,13 @@ def verify(
             f"verification FAILED (tolerances: state {state_tolerance:g}, path {path_tolerance:g})"
         )
     return VerificationReport(
-        worst[0], worst[1], worst[2], worst[3], viols, passed, "; ".join(parts), float(max_path)
+        worst[0],
+        worst[1],
+        worst[2],
+        worst[3],
+        viols,
+        passed,
+        "; ".join(parts),
+        float(max_path),
+        drift,
     )

@@ -89,6 +89,28 @@ def _poly(c: dict[str, float], m: Any, a: Any) -> Any:
     )
 
 
+def _poly_alpha(c: dict[str, float], m: Any, a: Any) -> tuple[Any, Any, Any]:
+    """The fit and its first two derivatives in alpha (degrees) at (M, a)."""
+    value = _poly(c, m, a)
+    d1 = (
+        c["a"]
+        + c["aM"] * m
+        + 2 * c["a2"] * a
+        + 2 * c["aM2"] * a * m**2
+        + 3 * c["a3"] * a**2
+        + 4 * c["a4"] * a**3
+        + 5 * c["a5"] * a**4
+    )
+    d2 = (
+        2 * c["a2"]
+        + 2 * c["aM2"] * m**2
+        + 6 * c["a3"] * a
+        + 12 * c["a4"] * a**2
+        + 20 * c["a5"] * a**3
+    )
+    return value, d1, d2
+
+
 smoothstep5 = xp.smoothstep
 """The quintic smoothstep of :func:`ssto_cli.xp.smoothstep` (C2 blend)."""
 
@@ -112,6 +134,13 @@ class WingedConeAero:
     tm_cl, tm_cd
         TM-fit coefficients: C_L = tm_cl[0] a + tm_cl[1] a|a|,
         C_D = tm_cd[0] + tm_cd[1] a^2 + tm_cd[2] |a|^3 (a in degrees).
+    convex_below
+        Angle of attack (rad) below which the polynomial C_D is replaced by its quadratic
+        Taylor continuation from that angle (value, slope and curvature matched: C2). The
+        published C_D fit is concave in alpha below about 1.6 deg at every Mach (its a^2
+        coefficient is negative), so the fitted polar rewards time-sharing between alpha = 0
+        and 2 deg over any steady alpha between: an artefact of the fit that makes the
+        optimum chatter. ``None`` keeps the fit as published.
     """
 
     variant: Literal["polynomial", "tm-fit"] = "tm-fit"
@@ -122,6 +151,7 @@ class WingedConeAero:
     blend_mach: tuple[float, float] = (6.0, 10.0)
     tm_cl: tuple[float, float] = (0.00760, 0.000246)
     tm_cd: tuple[float, float, float] = (0.00459, 1.730e-4, 6.093e-6)
+    convex_below: float | None = None
 
     def _mach(self, mach: Any) -> Any:
         return xp.clip(mach, self.mach_min, self.mach_max)
@@ -146,6 +176,10 @@ class WingedConeAero:
         m = self._mach(mach)
         a = alpha / _DEG
         cd = _poly(_CD_COEF, m, a)
+        if self.convex_below is not None:
+            a0 = self.convex_below / _DEG
+            c0, c1, c2 = _poly_alpha(_CD_COEF, m, a0)
+            cd = xp.where(a < a0, c0 + c1 * (a - a0) + 0.5 * c2 * (a - a0) ** 2, cd)
         if self.variant == "polynomial":
             return cd
         w = self._weight(m)

@@ -1,0 +1,157 @@
+"""``ssto optimize``: the full-order minimum-fuel ascent, solved and checked.
+
+Ties :mod:`ssto_cli.ascent` (the problem) to :mod:`ssto_cli.ocp` (the solver): builds the
+problem and its automatic initial guess from a case, solves it with mesh refinement, verifies
+the result by re-integration, and gathers the key figures. The command-line layer writes the
+result file and the tables.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ssto_cli import ascent, ocp, orbit
+from ssto_cli.atmosphere import standard_atmosphere
+from ssto_cli.case import Case
+from ssto_cli.dynamics import AscentModel
+
+__all__ = ["OptimizeOutcome", "PATH_TOLERANCE", "STATE_TOLERANCE", "initial_meshes", "run_optimize"]
+
+STATE_TOLERANCE = 1e-3
+"""Largest re-integrated state error (relative to each state's scale) a verified optimum may
+have; the re-integration restarts from the collocated state at every node."""
+
+PATH_TOLERANCE = 5e-3
+"""Largest violation of a limit between the collocation points (relative to the limit) that
+a verified optimum may have: 0.5 %. Mesh refinement aims at a fifth of it."""
+
+RAMJET_SHARE = 0.2
+"""Share of the first mesh's segments given to the ramjet phase (it covers M 3 to about M 5,
+the first 80 s of a 1000-1500 s ascent, with the sharpest transients)."""
+
+
+@dataclass
+class OptimizeOutcome:
+    """What one optimization produced."""
+
+    ascent: ascent.AscentProblem
+    solution: ocp.Solution
+    verification: ocp.VerificationReport
+    arrays: dict[str, np.ndarray]
+    success: bool
+    message: str
+    mass_in_orbit: float
+    final_time: float
+    arcs: list[ascent.ConstraintArc]
+    wall_time: float
+    options: dict[str, Any] = field(default_factory=dict)
+
+
+def initial_meshes(case: Case, n_phases: int) -> list[np.ndarray]:
+    """First meshes: ``numerics.mesh_nodes`` nodes shared among the phases."""
+    segments = max(case.numerics.mesh_nodes - n_phases, 2 * n_phases)
+    if n_phases == 1:
+        return [ocp.uniform_mesh(segments)]
+    first = max(4, round(RAMJET_SHARE * segments))
+    rest = max(4, segments - first)
+    per_phase = [first] + [max(4, rest // (n_phases - 1))] * (n_phases - 1)
+    return [ocp.uniform_mesh(n) for n in per_phase]
+
+
+def run_optimize(
+    case: Case,
+    *,
+    guesses: list[ocp.PhaseGuess] | None = None,
+    warm: ocp.Solution | None = None,
+    progress: Callable[[dict[str, float]], None] | None = None,
+    print_level: int = 0,
+) -> OptimizeOutcome:
+    """Solve the minimum-fuel ascent of ``case`` and verify it.
+
+    Parameters
+    ----------
+    case
+        The case (vehicle, initial state, limits, target, numerics).
+    guesses
+        Initial guess per phase; default: :func:`ssto_cli.ascent.initial_guess`.
+    warm
+        A solution of the same problem on the first mesh, to warm-start IPOPT from.
+    progress
+        Called after each mesh pass.
+    print_level
+        IPOPT's print level.
+
+    Returns
+    -------
+    OptimizeOutcome
+        ``success`` requires IPOPT's success, the mesh error under ``numerics.tolerance`` and
+        the verification within :data:`STATE_TOLERANCE` and :data:`PATH_TOLERANCE`.
+    """
+    start = time.perf_counter()
+    model = AscentModel(case.vehicle, standard_atmosphere())
+    ap = ascent.build_ascent(case, model)
+    guesses = guesses if guesses is not None else ascent.initial_guess(ap)
+    meshes = warm.meshes if warm is not None else initial_meshes(case, len(ap.problem.phases))
+    options = ocp.SolverOptions(
+        max_iterations=case.numerics.max_iterations, print_level=print_level
+    )
+    sol = ocp.solve(
+        ap.problem,
+        guesses,
+        transcription=case.numerics.transcription,
+        meshes=meshes,
+        tolerance=case.numerics.tolerance,
+        path_tolerance=PATH_TOLERANCE / 5.0,
+        max_refinements=case.numerics.max_refinements,
+        max_nodes=case.numerics.mesh_nodes * 20,
+        options=options,
+        warm=warm,
+        progress=progress,
+    )
+    report = ocp.verify(
+        ap.problem, sol, state_tolerance=STATE_TOLERANCE, path_tolerance=PATH_TOLERANCE
+    )
+    arrays = ascent.trajectory_arrays(ap, sol)
+    last = sol.phases[-1]
+    v_e, g_e, m_e = (last.x[i, -1] for i in (0, 1, 3))
+    re = model.earth_radius
+    m_orbit = float(
+        orbit.mass_in_orbit(
+            m_e,
+            v_e,
+            g_e,
+            re + case.target.atmosphere_edge,
+            re + case.target.orbit_altitude,
+            case.vehicle.rocket.specific_impulse,
+            model.mu,
+            model.g0,
+        )
+    )
+    success = sol.success and report.passed
+    message = sol.message + "; " + report.message
+    return OptimizeOutcome(
+        ascent=ap,
+        solution=sol,
+        verification=report,
+        arrays=arrays,
+        success=success,
+        message=message,
+        mass_in_orbit=m_orbit,
+        final_time=sol.final_time,
+        arcs=ascent.constraint_arcs(arrays, case),
+        wall_time=time.perf_counter() - start,
+        options={
+            "transcription": case.numerics.transcription,
+            "mesh_tolerance": case.numerics.tolerance,
+            "path_tolerance": PATH_TOLERANCE,
+            "state_tolerance": STATE_TOLERANCE,
+            "ipopt_tol": options.tolerance,
+            "ipopt_max_iter": options.max_iterations,
+            "time_penalty_kg_per_s": ascent.TIME_PENALTY,
+        },
+    )
