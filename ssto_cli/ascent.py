@@ -54,6 +54,16 @@ in all. Without it the optimum chatters between alpha = 0 and 2 deg on the q and
 
 STATE_NAMES = ("speed", "flight_path_angle", "altitude", "mass")
 
+CLIMB_GUESS_DEG = 1.0
+"""Default flight-path angle of the initial guess's terminal climb, deg."""
+
+TERMINAL_GUESSES: tuple[tuple[float, bool], ...] = ((1.0, False), (2.5, False), (6.0, True))
+"""(climb angle in deg, rocket on) of the initial guesses tried on the first mesh. The
+terminal climb has several local optima (a powered climb; a zoom on air-breathing momentum
+with a coast under the edge and a late burn): on the paper's cases each of these guesses
+alone lands, for one case or another, on an optimum up to 1.3 % worse in mass in orbit than
+the best of the three."""
+
 TIME_PENALTY = 0.01
 """kg/s added to the objective per second of flight. Without it the problem has a flat
 direction: after a zoom climb the vehicle can coast for hundreds of seconds just under the edge
@@ -257,7 +267,9 @@ def _altitude_on_q(model: AscentModel, speed: float, q: float, lo: float, hi: fl
     return brentq(f, lo, hi, xtol=1.0)
 
 
-def initial_guess(ap: AscentProblem, samples: int = 120) -> list[ocp.PhaseGuess]:
+def initial_guess(
+    ap: AscentProblem, samples: int = 120, climb_deg: float | None = None, rocket: bool = False
+) -> list[ocp.PhaseGuess]:
     """March along the dynamic-pressure boundary at full air-breathing throttle, then climb.
 
     The speed grid runs from the initial speed to the speed of ``target.final_mach`` on the
@@ -265,7 +277,7 @@ def initial_guess(ap: AscentProblem, samples: int = 120) -> list[ocp.PhaseGuess]
     (T - D)/m and the propellant flow along it (forward Euler on the speed grid, floored at
     0.3 m/s^2 so that the guess always advances). The ramjet phase ends where the engine's
     preferred mode changes. The terminal climb to the edge is a straight line in altitude
-    and speed with the rocket on.
+    and speed at ``climb_deg`` (default :data:`CLIMB_GUESS_DEG`), the rocket on or off.
     """
     case, model = ap.case, ap.model
     ic, tg = case.initial, case.target
@@ -302,21 +314,21 @@ def initial_guess(ap: AscentProblem, samples: int = 120) -> list[ocp.PhaseGuess]
     t_arr, h_arr, m_arr = np.array(t), np.array(hs), np.array(m)
     dh = np.gradient(h_arr, t_arr)
     gam = np.arcsin(np.clip(dh / speeds, -0.5, 0.5))
-    # terminal climb: straight to the edge with the rocket on
+    # terminal climb: a shallow straight climb to the edge (the optimum zooms up at about
+    # 1 deg on its air-breathing momentum), the mass held and the rocket off
     r_edge, r_orbit = re + tg.atmosphere_edge, re + tg.orbit_altitude
-    gamma_e = math.radians(2.0)
+    gamma_e = math.radians(CLIMB_GUESS_DEG if climb_deg is None else climb_deg)
     v_ins = float(orbit.insertion_speed(gamma_e, r_edge, r_orbit, model.mu))
     n_climb = 20
-    t_climb = (
-        2.0 * (tg.atmosphere_edge - h_arr[-1]) / (speeds[-1] + v_ins) / math.sin(math.radians(6.0))
-    )
+    t_climb = 2.0 * (tg.atmosphere_edge - h_arr[-1]) / (speeds[-1] + v_ins) / math.sin(gamma_e)
     tc = t_arr[-1] + np.linspace(0.0, t_climb, n_climb + 1)[1:]
     s = (tc - t_arr[-1]) / t_climb
     vc = speeds[-1] + s * (v_ins - speeds[-1])
     hc = h_arr[-1] + s * (tg.atmosphere_edge - h_arr[-1])
     mdot_r = case.vehicle.rocket.max_thrust / (model.g0 * case.vehicle.rocket.specific_impulse)
-    mc = np.maximum(m_arr[-1] - mdot_r * (tc - t_arr[-1]), 0.3 * ic.mass)
-    gc = np.full(n_climb, math.radians(6.0))
+    burn = mdot_r * (tc - t_arr[-1]) if rocket else np.zeros(n_climb)
+    mc = np.maximum(m_arr[-1] - burn, 0.3 * ic.mass)
+    gc = np.full(n_climb, gamma_e)
     t_all = np.concatenate([t_arr, tc])
     x_all = np.vstack(
         [
@@ -328,9 +340,9 @@ def initial_guess(ap: AscentProblem, samples: int = 120) -> list[ocp.PhaseGuess]
     )
     u_all = np.vstack(
         [
-            np.concatenate([alphas, np.full(n_climb, case.controls.alpha_max / 2)]),
+            np.concatenate([alphas, np.full(n_climb, alphas[-1])]),
             np.ones(len(t_all)),
-            np.concatenate([np.zeros(len(t_arr)), np.ones(n_climb)]),
+            np.concatenate([np.zeros(len(t_arr)), np.full(n_climb, 1.0 if rocket else 0.0)]),
         ]
     )
     # split at the first change of preferred mode (ramjet -> scramjet)

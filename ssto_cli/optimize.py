@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from functools import partial
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -50,6 +51,7 @@ class OptimizeOutcome:
     arcs: list[ascent.ConstraintArc]
     wall_time: float
     options: dict[str, Any] = field(default_factory=dict)
+    starts: list[dict[str, float]] = field(default_factory=list)
 
 
 def initial_meshes(case: Case, n_phases: int) -> list[np.ndarray]:
@@ -95,24 +97,54 @@ def run_optimize(
     start = time.perf_counter()
     model = AscentModel(case.vehicle, standard_atmosphere())
     ap = ascent.build_ascent(case, model)
-    guesses = guesses if guesses is not None else ascent.initial_guess(ap)
     meshes = warm.meshes if warm is not None else initial_meshes(case, len(ap.problem.phases))
     options = ocp.SolverOptions(
         max_iterations=case.numerics.max_iterations, print_level=print_level
     )
-    sol = ocp.solve(
+    solve = partial(
+        ocp.solve,
         ap.problem,
-        guesses,
         transcription=case.numerics.transcription,
-        meshes=meshes,
         tolerance=case.numerics.tolerance,
         path_tolerance=PATH_TOLERANCE / 5.0,
-        max_refinements=case.numerics.max_refinements,
         max_nodes=case.numerics.mesh_nodes * 20,
         options=options,
+    )
+    starts: list[dict[str, float]] = []
+    if warm is None and guesses is None:
+        # several terminal-climb guesses on the first mesh; refine the best
+        best = None
+        for climb, rocket in ascent.TERMINAL_GUESSES:
+            trial = solve(
+                ascent.initial_guess(ap, climb_deg=climb, rocket=rocket),
+                meshes=meshes,
+                max_refinements=0,
+            )
+            starts.append(
+                {
+                    "climb_deg": climb,
+                    "rocket": float(rocket),
+                    "objective": trial.objective,
+                    "ipopt_success": float(trial.status == "Solve_Succeeded"),
+                    "iterations": float(trial.iterations),
+                }
+            )
+            if trial.status == "Solve_Succeeded" and (
+                best is None or trial.objective < best.objective
+            ):
+                best = trial
+        warm = best
+    if guesses is None:
+        guesses = ascent.initial_guess(ap)
+    sol = solve(
+        guesses,
+        meshes=meshes,
+        max_refinements=case.numerics.max_refinements,
         warm=warm,
         progress=progress,
     )
+    if starts:
+        sol.iterations += int(sum(s_["iterations"] for s_ in starts))
     report = ocp.verify(
         ap.problem, sol, state_tolerance=STATE_TOLERANCE, path_tolerance=PATH_TOLERANCE
     )
@@ -153,5 +185,7 @@ def run_optimize(
             "ipopt_tol": options.tolerance,
             "ipopt_max_iter": options.max_iterations,
             "time_penalty_kg_per_s": ascent.TIME_PENALTY,
+            "control_smoothing": ascent.CONTROL_SMOOTHING,
         },
+        starts=starts,
     )
