@@ -20,6 +20,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, NoReturn
 
+import numpy as np
 import typer
 
 from ssto_cli import __version__
@@ -295,6 +296,147 @@ def show(
         console.print(trajectory_table(result.arrays))
     for name, group in result.groups.items():
         console.print(trajectory_table(group, title=name))
+
+
+_PLOT_HELP = "Also write PNG figures into this directory (created if missing)."
+
+
+def _plot_dir(plot: Path | None) -> Path | None:
+    if plot is None:
+        return None
+    try:
+        plot.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        fail(f"{plot}: cannot create the plot directory ({exc.strerror or exc})")
+    return plot
+
+
+def _arrays_to_series(arrays: dict, units: dict) -> dict:
+    from ssto_cli.io.results import Series
+
+    out = {}
+    for name, values in arrays.items():
+        unit, description = units.get(name, ("1", ""))
+        if name.startswith("active_"):
+            unit, description = "1", f"1 where the {name[7:]} limit is active (within 0.5 %)"
+        out[name] = Series(values, unit, description)
+    return out
+
+
+def _limits(case) -> dict[str, float | None]:
+    c = case.constraints
+    return {
+        "dynamic_pressure": c.dynamic_pressure.limit if c.dynamic_pressure.enabled else None,
+        "axial_load": c.axial_load.limit if c.axial_load.enabled else None,
+        "normal_load": c.normal_load.limit if c.normal_load.enabled else None,
+        "heating": c.heating.limit if c.heating.enabled else None,
+    }
+
+
+@app.command()
+def optimize(
+    case: Annotated[Path, typer.Argument(metavar="CASE.yaml", show_default=False,
+                                         help="The case file.")],
+    out: Annotated[Path | None, typer.Option("--out", "-o", metavar="RESULT.h5",
+                                             help="Result file (default: under runs/).")] = None,
+    plot: Annotated[Path | None, typer.Option("--plot", metavar="DIR", help=_PLOT_HELP)] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q",
+                                        help="No progress or tables; only the exit code and "
+                                             "errors.")] = False,
+) -> None:
+    """Solve the full-order minimum-fuel ascent (paper Eqs. 1-7) by direct collocation.
+
+    From the case's initial state to the edge of the atmosphere on the insertion condition
+    (Eq. 3), maximizing the mass in orbit (Eq. 4), with the case's dynamic-pressure, axial
+    and normal load and heating limits. Hermite-Simpson collocation (the OTIS method) on
+    CasADi + IPOPT, a ramjet and a scramjet phase with a free switch, an automatic initial
+    guess, mesh refinement to numerics.tolerance, then an independent re-integration of the
+    optimal controls. Exit 1 (result written, marked failed) if IPOPT fails or the
+    verification misses its tolerance.
+
+    Example: ssto optimize configs/paper-qaQ.yaml --out runs/qaQ.h5 --plot runs/qaQ
+    """
+    loaded = load_case_or_exit(case)
+    plot_dir = _plot_dir(plot)
+    from ssto_cli import ascent as ascent_mod
+    from ssto_cli.io.results import (
+        CaseRecord,
+        Result,
+        Scalar,
+        Series,
+        Stopwatch,
+        trajectory_key_figures,
+    )
+    from ssto_cli.optimize import run_optimize
+
+    clock = Stopwatch()
+
+    def progress(h: dict) -> None:
+        info(
+            f"  mesh pass {int(h['pass'])}: {int(h['nodes'])} nodes, {int(h['iterations'])} "
+            f"IPOPT iterations, mesh error {h['max_error']:.2e}, worst limit overshoot "
+            f"between nodes {100 * h['max_path_violation']:.3g} %",
+            quiet=quiet,
+        )
+
+    c = loaded.case
+    info(f"optimize {case}: {len(c.vehicle.engine.modes)} phases, "
+         f"{c.numerics.mesh_nodes} nodes, tolerance {c.numerics.tolerance:g}", quiet=quiet)
+    outcome = run_optimize(c, progress=progress)
+    arrays = _arrays_to_series(outcome.arrays, ascent_mod.TRAJECTORY_UNITS)
+    summary = dict(trajectory_key_figures(arrays, c.target.final_mach))
+    sol, ver = outcome.solution, outcome.verification
+    summary.update(
+        mass_in_orbit_kg=Scalar(outcome.mass_in_orbit, "kg", "mass inserted into orbit, Eq. (4)"),
+        final_time_s=Scalar(outcome.final_time, "s", "time to the edge of the atmosphere"),
+        ipopt_iterations=Scalar(int(sol.iterations), "1", "IPOPT iterations, all passes"),
+        mesh_nodes=Scalar(int(sum(len(m) for m in sol.meshes)), "1", "final mesh nodes"),
+        mesh_error=Scalar(float(sol.stats.get("max_mesh_error", np.nan)), "1",
+                          "largest relative local error of a segment"),
+        verification_max_state_error=Scalar(ver.max_state_error, "1",
+                                            "re-integrated state error / scale"),
+        verification_max_path_violation=Scalar(ver.max_path_violation, "1",
+                                               "worst limit overshoot between nodes / limit"),
+        verification_open_loop_drift=Scalar(ver.open_loop_drift, "1",
+                                            "open-loop state drift / scale (not judged)"),
+        ramjet_to_scramjet_mach=Scalar(float(np.interp(sol.phases[0].tf, outcome.arrays["time"],
+                                                       outcome.arrays["mach"])), "1",
+                                       "Mach number at the mode switch"),
+        constraint_sequence=Scalar(
+            ", ".join(f"{a.constraint} M {a.mach_start:.1f}-{a.mach_end:.1f}"
+                      for a in outcome.arcs), "", "arcs on which a limit is active"),
+    )
+    history = {
+        key: Series(np.array([h[key] for h in sol.history]), unit, desc)
+        for key, unit, desc in (
+            ("pass", "1", "mesh pass"), ("nodes", "1", "nodes of the pass"),
+            ("iterations", "1", "IPOPT iterations of the pass"),
+            ("max_error", "1", "largest relative segment error"),
+            ("max_path_violation", "1", "worst limit overshoot between nodes / limit"),
+            ("wall_time", "s", "IPOPT wall time of the pass"),
+        )
+    }
+    result = Result(
+        "optimize", outcome.success, outcome.message, arrays, summary,
+        CaseRecord.from_loaded(loaded), clock.provenance(extra=outcome.options),
+        status=sol.status, groups={"mesh_history": history},
+    )
+    if plot_dir is not None:
+        from ssto_cli.report import plots
+
+        runs = [(c.name, outcome.arrays)]
+        lim = _limits(c)
+        plots.plot_altitude_velocity(plot_dir / "altitude_velocity.png", runs,
+                                     lim["dynamic_pressure"], lim["heating"],
+                                     title=f"Full-order optimum: {c.name}")
+        plots.plot_constraints(plot_dir / "constraints.png", runs, lim)
+        plots.plot_controls(plot_dir / "controls.png", runs)
+        info(f"wrote figures to {plot_dir}", quiet=quiet)
+    if not quiet:
+        from ssto_cli.report.tables import result_table
+
+        _stdout_console().print(result_table(result, source=str(out or "runs/")))
+    write_result_and_exit(result, out, case_name=loaded.name, quiet=quiet)
 
 
 def main() -> None:
