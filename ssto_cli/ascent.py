@@ -148,7 +148,9 @@ def build_ascent(case: Case, model: AscentModel) -> AscentProblem:
             upper=tg.atmosphere_edge,
             units="m",
         ),
-        ocp.Variable("mass", scale=m0, lower=0.05 * m0, upper=m0, units="kg"),
+        ocp.Variable(
+            "mass", scale=m0, lower=max(case.vehicle.dry_mass, 0.05 * m0), upper=m0, units="kg"
+        ),
     )
     controls = (
         ocp.Variable(
@@ -249,7 +251,16 @@ def build_ascent(case: Case, model: AscentModel) -> AscentProblem:
     problem = ocp.Problem(
         phases=tuple(phases),
         objective=objective,
-        boundary=(ocp.BoundaryConstraint("insertion condition (3)", insertion, 0.0, 0.0, 1e-2),),
+        boundary=(
+            ocp.BoundaryConstraint("insertion condition (3)", insertion, 0.0, 0.0, 1e-2),
+            ocp.BoundaryConstraint(
+                "mass in orbit above the dry mass",
+                lambda ends: -objective(ends) + TIME_PENALTY * ends[-1].tf,
+                case.vehicle.dry_mass,
+                float("inf"),
+                0.1 * m0,
+            ),
+        ),
         link_states=True,
         objective_scale=0.1 * m0,
     )

@@ -367,7 +367,7 @@ def optimize(
         Stopwatch,
         trajectory_key_figures,
     )
-    from ssto_cli.optimize import run_optimize
+    from ssto_cli.optimize import InfeasibleCase, run_optimize
 
     clock = Stopwatch()
 
@@ -382,7 +382,12 @@ def optimize(
     c = loaded.case
     info(f"optimize {case}: {len(c.vehicle.engine.modes)} phases, "
          f"{c.numerics.mesh_nodes} nodes, tolerance {c.numerics.tolerance:g}", quiet=quiet)
-    outcome = run_optimize(c, progress=progress)
+    try:
+        outcome = run_optimize(c, progress=progress)
+    except InfeasibleCase as exc:
+        result = Result("optimize", False, str(exc), {}, {}, CaseRecord.from_loaded(loaded),
+                        clock.provenance(), status="Infeasible_Initial_State")
+        write_result_and_exit(result, out, case_name=loaded.name, quiet=quiet)
     arrays = _arrays_to_series(outcome.arrays, ascent_mod.TRAJECTORY_UNITS)
     summary = dict(trajectory_key_figures(arrays, c.target.final_mach))
     sol, ver = outcome.solution, outcome.verification

@@ -21,19 +21,65 @@ from ssto_cli.atmosphere import standard_atmosphere
 from ssto_cli.case import Case
 from ssto_cli.dynamics import AscentModel
 
-__all__ = ["OptimizeOutcome", "PATH_TOLERANCE", "STATE_TOLERANCE", "initial_meshes", "run_optimize"]
+__all__ = [
+    "InfeasibleCase",
+    "OptimizeOutcome",
+    "check_initial_state",
+    "PATH_TOLERANCE",
+    "STATE_TOLERANCE",
+    "initial_meshes",
+    "run_optimize",
+    "verification_tolerances",
+]
 
 STATE_TOLERANCE = 1e-3
 """Largest re-integrated state error (relative to each state's scale) a verified optimum may
-have; the re-integration restarts from the collocated state at every node."""
+have at the paper cases' mesh tolerance 1e-5; the re-integration restarts from the collocated
+state at every node. For another mesh tolerance it scales with it: 100 x tolerance, within
+[1e-4, 5e-2] (:func:`verification_tolerances`)."""
 
 PATH_TOLERANCE = 5e-3
 """Largest violation of a limit between the collocation points (relative to the limit) that
-a verified optimum may have: 0.5 %. Mesh refinement aims at a fifth of it."""
+a verified optimum may have: 0.5 % at mesh tolerance 1e-5 or finer; 500 x tolerance, up to
+2 %, on coarser meshes. Mesh refinement aims at a fifth of it."""
+
+
+def verification_tolerances(mesh_tolerance: float) -> tuple[float, float]:
+    """(state, path) tolerances of the verification for a case's mesh tolerance."""
+    state = min(max(100.0 * mesh_tolerance, 1e-4), 5e-2)
+    path = min(max(500.0 * mesh_tolerance, PATH_TOLERANCE), 2e-2)
+    return state, path
 
 RAMJET_SHARE = 0.2
 """Share of the first mesh's segments given to the ramjet phase (it covers M 3 to about M 5,
 the first 80 s of a 1000-1500 s ascent, with the sharpest transients)."""
+
+
+class InfeasibleCase(Exception):
+    """A case whose limits cannot be met from its own initial state (no solve is tried)."""
+
+
+def check_initial_state(case: Case, model: AscentModel) -> None:
+    """Raise :class:`InfeasibleCase` if a state-only limit is already exceeded at the start.
+
+    The initial state is fixed, and dynamic pressure (Eq. 5) and heating (Eq. 7) depend on the
+    state alone, so no control can bring them under a limit they already exceed.
+    """
+    ic = case.initial
+    r = model.earth_radius + ic.altitude
+    checks = (
+        ("dynamic pressure", case.constraints.dynamic_pressure,
+         float(model.flight_condition(ic.velocity, r).dynamic_pressure), "Pa"),
+        ("heating", case.constraints.heating, float(model.heating_rate(ic.velocity, r)),
+         "W/m^2"),
+    )
+    for name, c, value, unit in checks:
+        if c.enabled and value > c.limit * (1.0 + 1e-9):
+            raise InfeasibleCase(
+                f"the {name} limit cannot be met: the initial state already has {name} "
+                f"{value:.6g} {unit}, above the limit {c.limit:.6g} {unit} "
+                f"(by {100 * (value / c.limit - 1):.3g} %)"
+            )
 
 
 @dataclass
@@ -92,10 +138,12 @@ def run_optimize(
     -------
     OptimizeOutcome
         ``success`` requires IPOPT's success, the mesh error under ``numerics.tolerance`` and
-        the verification within :data:`STATE_TOLERANCE` and :data:`PATH_TOLERANCE`.
+        the verification within :func:`verification_tolerances`.
     """
     start = time.perf_counter()
+    state_tol, path_tol = verification_tolerances(case.numerics.tolerance)
     model = AscentModel(case.vehicle, standard_atmosphere())
+    check_initial_state(case, model)
     ap = ascent.build_ascent(case, model)
     meshes = warm.meshes if warm is not None else initial_meshes(case, len(ap.problem.phases))
     options = ocp.SolverOptions(
@@ -106,7 +154,7 @@ def run_optimize(
         ap.problem,
         transcription=case.numerics.transcription,
         tolerance=case.numerics.tolerance,
-        path_tolerance=PATH_TOLERANCE / 5.0,
+        path_tolerance=path_tol / 5.0,
         max_nodes=case.numerics.mesh_nodes * 20,
         options=options,
     )
@@ -146,7 +194,7 @@ def run_optimize(
     if starts:
         sol.iterations += int(sum(s_["iterations"] for s_ in starts))
     report = ocp.verify(
-        ap.problem, sol, state_tolerance=STATE_TOLERANCE, path_tolerance=PATH_TOLERANCE
+        ap.problem, sol, state_tolerance=state_tol, path_tolerance=path_tol
     )
     arrays = ascent.trajectory_arrays(ap, sol)
     last = sol.phases[-1]
@@ -180,8 +228,8 @@ def run_optimize(
         options={
             "transcription": case.numerics.transcription,
             "mesh_tolerance": case.numerics.tolerance,
-            "path_tolerance": PATH_TOLERANCE,
-            "state_tolerance": STATE_TOLERANCE,
+            "verification_path_tolerance": path_tol,
+            "verification_state_tolerance": state_tol,
             "ipopt_tol": options.tolerance,
             "ipopt_max_iter": options.max_iterations,
             "time_penalty_kg_per_s": ascent.TIME_PENALTY,

@@ -8,6 +8,7 @@ description: >-
   the constraint-boundary ascent from M 3 to M 21 burns about the paper's fuel with the paper's
   order of active constraints (q, then 1 g, then heating).
 reference_area: "6000 ft**2"          # paper, "Vehicle Modeling"
+dry_weight: "100000 lbf"              # the paper says only "about 60 %" of 300,000 lbf is fuel (docs/models.md)
 
 aero:
   model: winged-cone-tm-fit           # Keshmiri et al. 2005 fits, TM-fit above M 6-10

@@ -40,6 +40,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 from pydantic_core import PydanticCustomError
 from pydantic_core.core_schema import ErrorType
 
+from ssto_cli.constants import G0
 from ssto_cli.units import DIMENSIONS, UnitError, parse_quantity
 
 __all__ = [
@@ -391,6 +392,9 @@ class VehicleConfig(_Section):
         Free text.
     reference_area
         Aerodynamic reference area S_ref.
+    dry_weight
+        Weight of the vehicle without propellant (a force, e.g. "120000 lbf"; optional): the
+        mass can fall no lower, in flight or in orbit.
     aero, engine, rocket
         The sections above.
     """
@@ -398,6 +402,7 @@ class VehicleConfig(_Section):
     name: str = Field(min_length=1)
     description: str = ""
     reference_area: PositiveArea
+    dry_weight: PositiveForce | None = None
     aero: AeroConfig
     engine: EngineConfig
     rocket: RocketConfig
@@ -485,6 +490,7 @@ class VehicleConfig(_Section):
             aero=self.build_aero(base_dir),
             engine=self.build_engine(base_dir, atmosphere),
             rocket=Rocket(self.rocket.max_thrust, self.rocket.specific_impulse),
+            dry_mass=0.0 if self.dry_weight is None else self.dry_weight / G0,
         )
 
 

@@ -321,6 +321,36 @@ class TranscribedProblem:
         return np.searchsorted(ct, mesh)
 
     # -- diagnosis ---------------------------------------------------------------------------
+    def active_limits(self, g: np.ndarray, phases: list[PhaseSolution]) -> list[str]:
+        """Inequality boundary constraints and phase-end states sitting on a bound.
+
+        At a point where IPOPT gave up for infeasibility these are what the problem runs
+        into (a mass at its floor, say), which the residuals alone do not show.
+        """
+        out: list[str] = []
+        for b in self.blocks:
+            if b.kind != "boundary":
+                continue
+            lo, hi = self.lbg[b.start : b.stop], self.ubg[b.start : b.stop]
+            gv = g[b.start : b.stop]
+            if np.all(lo == hi):
+                continue
+            if np.any(np.isfinite(lo) & (gv <= lo + 1e-6)):
+                out.append(f"{b.name} (at its lower bound {lo[0] * b.scale:.6g})")
+            elif np.any(np.isfinite(hi) & (gv >= hi - 1e-6)):
+                out.append(f"{b.name} (at its upper bound {hi[0] * b.scale:.6g})")
+        for ps in phases:
+            for i, v in enumerate(ps.phase.states):
+                x_end = ps.x[i, -1]
+                fixed = v.name in ps.phase.final_bounds
+                for bound, side in ((v.lower, "lower"), (v.upper, "upper")):
+                    if not fixed and np.isfinite(bound) and abs(x_end - bound) <= 1e-6 * v.scale:
+                        out.append(
+                            f"{v.name} at its {side} bound {bound:.6g} {v.units} at the end of "
+                            f"phase {ps.phase.name!r}"
+                        )
+        return out
+
     def violations(self, g: np.ndarray, phases: list[PhaseSolution], tol: float) -> list[Violation]:
         """The worst violation of each labelled constraint block, largest first."""
         out: list[Violation] = []
@@ -400,6 +430,9 @@ def solve_nlp(
     else:
         worst = "; ".join(v.describe() for v in viol[:3]) or "no constraint violated"
         message = f"IPOPT failed ({status}); worst constraints: {worst}"
+        pinned = tp.active_limits(g, phases)
+        if pinned:
+            message += "; held at their limits: " + "; ".join(pinned[:4])
     return Solution(
         phases=phases,
         success=success,

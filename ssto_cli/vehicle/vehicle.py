@@ -99,6 +99,8 @@ class Vehicle:
         Air-breathing engine (ramjet/scramjet modes).
     rocket
         Rocket engine.
+    dry_mass
+        Mass without propellant, kg (0: not given); the mass can fall no lower.
     """
 
     name: str
@@ -106,3 +108,4 @@ class Vehicle:
     aero: AeroModel
     engine: AirBreathingEngine
     rocket: Rocket
+    dry_mass: float = 0.0

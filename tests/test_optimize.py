@@ -1,0 +1,129 @@
+"""`ssto optimize` end to end on small cases, and the ascent problem's own checks."""
+
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from ssto_cli.cli import app
+from ssto_cli.io.cases import load_case
+from ssto_cli.io.results import read_result, summary_json
+
+ROOT = Path(__file__).resolve().parents[1]
+QUICK = ROOT / "configs" / "small" / "quick.yaml"
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def quick_result(tmp_path_factory):
+    out = tmp_path_factory.mktemp("opt") / "quick.h5"
+    plots = out.parent / "plots"
+    res = runner.invoke(app, ["optimize", str(QUICK), "--out", str(out), "--plot", str(plots)])
+    return res, out, plots
+
+
+def test_quick_case_converges_through_the_cli(quick_result):
+    res, out, plots = quick_result
+    assert res.exit_code == 0, res.output
+    result = read_result(out)
+    assert result.kind == "optimize" and result.success
+    js = summary_json(result, out)
+    for key in ("fuel_to_mach21_kg", "mass_in_orbit_kg", "ipopt_iterations",
+                "verification_max_state_error", "max_dynamic_pressure_pa", "max_heating_w_m2",
+                "max_axial_load_g", "max_normal_load_g", "wall_time_s"):
+        assert js[key] is not None, key
+    case = load_case(QUICK).case
+    m0 = case.initial.mass
+    # fuel to M 21 of the order of 45-50 % of the initial weight (the paper: 132,908 of
+    # 280,000 lbf); mass in orbit above the dry mass and below what is left at M 21
+    assert 0.40 * m0 < js["fuel_to_mach21_kg"] < 0.55 * m0
+    assert case.vehicle.dry_mass <= js["mass_in_orbit_kg"] < m0 - js["fuel_to_mach21_kg"]
+    # every limit held (to the verification's between-node tolerance)
+    c = case.constraints
+    assert js["max_dynamic_pressure_pa"] <= c.dynamic_pressure.limit * 1.02
+    assert js["max_heating_w_m2"] <= c.heating.limit * 1.02
+    assert js["max_axial_load_g"] <= c.axial_load.limit * 1.02
+    assert js["max_normal_load_g"] <= c.normal_load.limit * 1.02
+    # the trajectory ends at the edge of the atmosphere, on Eq. (3)
+    with h5py.File(out) as f:
+        h = f["trajectory/altitude"][:]
+        assert f["trajectory/altitude"].attrs["units"] == "m"
+        assert h[-1] == pytest.approx(case.target.atmosphere_edge, rel=1e-9)
+        assert f["trajectory/mach"][:].max() > 21
+    for name in ("altitude_velocity.png", "constraints.png", "controls.png"):
+        assert (plots / name).stat().st_size > 10_000
+
+
+def test_heating_limit_below_the_initial_state_exits_1_and_says_so(tmp_path):
+    text = QUICK.read_text().replace("400 BTU/ft**2/s", "5 BTU/ft**2/s")
+    case = tmp_path / "cold.yaml"
+    case.write_text(text.replace("../vehicles/", str(ROOT / "configs" / "vehicles") + "/"))
+    out = tmp_path / "cold.h5"
+    res = runner.invoke(app, ["optimize", str(case), "--out", str(out), "-q"])
+    assert res.exit_code == 1
+    assert "heating limit cannot be met" in res.output
+    result = read_result(out)
+    assert not result.success and "heating" in result.message
+
+
+def test_orbit_out_of_reach_exits_1_and_names_what_fails(tmp_path):
+    """A 2000 n.mi. orbit needs more propellant than the vehicle carries above its dry mass."""
+    d = yaml.safe_load(QUICK.read_text())
+    d["vehicle"] = {"file": str(ROOT / "configs" / "vehicles" / "winged-cone.yaml")}
+    d["target"]["orbit_altitude"] = "2000 nmi"
+    case = tmp_path / "far.yaml"
+    case.write_text(yaml.safe_dump(d))
+    out = tmp_path / "far.h5"
+    res = runner.invoke(app, ["optimize", str(case), "--out", str(out), "-q"])
+    assert res.exit_code == 1, res.output
+    result = read_result(out)
+    assert not result.success
+    assert "IPOPT failed" in result.message
+    assert "mass in orbit above the dry mass" in result.message or "insertion" in result.message
+
+
+def test_ascent_transcriptions_agree_on_the_quick_case():
+    from ssto_cli.io.results import Series, trajectory_key_figures
+    from ssto_cli.optimize import run_optimize
+
+    case = load_case(QUICK).case
+    hs = run_optimize(case)
+    tz = run_optimize(
+        type(case)(**{**case.__dict__,
+                      "numerics": type(case.numerics)(**{**case.numerics.__dict__,
+                                                        "transcription": "trapezoid",
+                                                        "mesh_nodes": 60})})
+    )
+    assert hs.solution.status == tz.solution.status == "Solve_Succeeded"
+    assert tz.mass_in_orbit == pytest.approx(hs.mass_in_orbit, rel=5e-3)
+
+    def fuel(o):
+        arrays = {k: Series(v, "") for k, v in o.arrays.items()}
+        return trajectory_key_figures(arrays, 21.0)["fuel_to_mach21_kg"].value
+
+    assert fuel(tz) == pytest.approx(fuel(hs), rel=5e-3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("name", "sequence"),
+    [
+        ("paper-q", ["dynamic_pressure"]),
+        ("paper-qa", ["dynamic_pressure", "axial_load"]),
+        ("paper-qaQ", ["dynamic_pressure", "axial_load", "heating"]),
+    ],
+)
+def test_paper_cases_show_the_papers_constraint_sequence(name, sequence):
+    from ssto_cli.optimize import run_optimize
+
+    o = run_optimize(load_case(ROOT / "configs" / f"{name}.yaml").case)
+    assert o.success, o.message
+    seen = []
+    for arc in o.arcs:
+        if arc.mach_end - arc.mach_start > 0.5 and (not seen or seen[-1] != arc.constraint):
+            seen.append(arc.constraint)
+    assert seen == sequence
+    assert np.isfinite(o.mass_in_orbit)
