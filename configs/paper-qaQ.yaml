@@ -45,4 +45,4 @@ numerics:
   mesh_nodes: 60
   tolerance: 1.0e-5                   # relative state error between nodes
   max_iterations: 3000
-  max_refinements: 5
+  max_refinements: 10

@@ -16,6 +16,12 @@ Formulation choices (also in docs/models.md):
   is free, so the optimizer places the single ramjet-to-scramjet switch (the paper's OTIS
   trajectories have one). A phase may shrink to its minimum duration (1 s) if its mode does
   not pay. The rocket throttle is free in both phases.
+- **A monotonic climb**: gamma >= 0 throughout (or from the initial gamma, if negative).
+  Without it the problem admits trajectories that touch the edge of the atmosphere, fall
+  back under it and return (the state bound h <= h_edge is then active at an interior
+  point), with impulsive rocket burns near the edge that no mesh resolves: they exploit a
+  vehicle that is in effect already outside the sensible atmosphere, where the paper's
+  problem ends at the first crossing of the edge (Eq. 3).
 - **Scaling**: every state, control, constraint and the objective carry a nominal scale
   derived from the case (initial speed and mass, the limits themselves).
 - **Initial guess**: built automatically by marching along the dynamic-pressure boundary at
@@ -137,7 +143,7 @@ def build_ascent(case: Case, model: AscentModel) -> AscentProblem:
         ocp.Variable(
             "flight_path_angle",
             scale=0.1,
-            lower=-math.radians(30),
+            lower=min(0.0, ic.flight_path_angle),
             upper=math.radians(45),
             units="rad",
         ),

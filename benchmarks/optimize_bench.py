@@ -1,0 +1,56 @@
+"""Wall time, IPOPT iterations and peak memory of `ssto optimize` on the paper's cases.
+
+Usage: python benchmarks/optimize_bench.py [--repeat 3] [--cases paper-q paper-qa paper-qaQ]
+
+Cold: run_optimize from the automatic initial guess (three terminal-climb starts on the first
+mesh, then mesh refinement). Warm: the same case solved again on the converged mesh, IPOPT
+warm-started from the cold optimum (primal and dual), with the verification. Each figure is
+the median of --repeat runs; peak memory is the process's maximum resident set size after
+all runs of a case (ru_maxrss), so it is an upper bound for one run.
+"""
+
+import argparse
+import platform
+import resource
+import statistics
+import time
+from pathlib import Path
+
+from ssto_cli.io.cases import load_case
+from ssto_cli.optimize import run_optimize
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--cases", nargs="+", default=["paper-q", "paper-qa", "paper-qaQ"])
+    args = ap.parse_args()
+    print(f"machine: {platform.processor() or platform.machine()}, {platform.system()}, "
+          f"python {platform.python_version()}")
+    print("| case | cold wall (s) | cold IPOPT iterations | warm wall (s) | warm IPOPT iterations "
+          "| final nodes | peak RSS (MiB) |")
+    print("|---|---|---|---|---|---|---|")
+    for name in args.cases:
+        case = load_case(ROOT / "configs" / f"{name}.yaml").case
+        cold_t, cold_i, warm_t, warm_i = [], [], [], []
+        nodes = 0
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            cold = run_optimize(case)
+            cold_t.append(time.perf_counter() - t0)
+            cold_i.append(cold.solution.iterations)
+            t0 = time.perf_counter()
+            warm = run_optimize(case, warm=cold.solution)
+            warm_t.append(time.perf_counter() - t0)
+            warm_i.append(warm.solution.iterations)
+            nodes = sum(len(m) for m in cold.solution.meshes)
+        rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        print(f"| {name} | {statistics.median(cold_t):.1f} | {statistics.median(cold_i):.0f} | "
+              f"{statistics.median(warm_t):.1f} | {statistics.median(warm_i):.0f} | {nodes} | "
+              f"{rss:.0f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
