@@ -138,7 +138,9 @@ def build_ascent(case: Case, model: AscentModel) -> AscentProblem:
 
     states = (
         ocp.Variable(
-            "speed", scale=v_orbit, lower=0.5 * ic.velocity, upper=1.2 * v_orbit, units="m/s"
+            # up to the escape speed at the edge: any bound orbit is reachable in principle
+            "speed", scale=v_orbit, lower=0.5 * ic.velocity,
+            upper=math.sqrt(2.0 * model.mu / r_edge), units="m/s",
         ),
         ocp.Variable(
             "flight_path_angle",

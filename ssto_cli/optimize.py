@@ -8,6 +8,7 @@ result file and the tables.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -50,6 +51,7 @@ def verification_tolerances(mesh_tolerance: float) -> tuple[float, float]:
     path = min(max(500.0 * mesh_tolerance, PATH_TOLERANCE), 2e-2)
     return state, path
 
+
 RAMJET_SHARE = 0.2
 """Share of the first mesh's segments given to the ramjet phase (it covers M 3 to about M 5,
 the first 80 s of a 1000-1500 s ascent, with the sharpest transients)."""
@@ -68,10 +70,13 @@ def check_initial_state(case: Case, model: AscentModel) -> None:
     ic = case.initial
     r = model.earth_radius + ic.altitude
     checks = (
-        ("dynamic pressure", case.constraints.dynamic_pressure,
-         float(model.flight_condition(ic.velocity, r).dynamic_pressure), "Pa"),
-        ("heating", case.constraints.heating, float(model.heating_rate(ic.velocity, r)),
-         "W/m^2"),
+        (
+            "dynamic pressure",
+            case.constraints.dynamic_pressure,
+            float(model.flight_condition(ic.velocity, r).dynamic_pressure),
+            "Pa",
+        ),
+        ("heating", case.constraints.heating, float(model.heating_rate(ic.velocity, r)), "W/m^2"),
     )
     for name, c, value, unit in checks:
         if c.enabled and value > c.limit * (1.0 + 1e-9):
@@ -98,6 +103,41 @@ class OptimizeOutcome:
     wall_time: float
     options: dict[str, Any] = field(default_factory=dict)
     starts: list[dict[str, float]] = field(default_factory=list)
+
+
+def _diagnose_propellant(case: Case, meshes: list, options: ocp.SolverOptions) -> str:
+    """After a failed solve: would the orbit be reached if the dry mass did not bind?
+
+    Solves the same ascent on the first mesh without the dry-mass floor. If that succeeds
+    with a mass in orbit below the dry mass, the propellant is what cannot be met.
+    """
+    free = dataclasses.replace(case, vehicle=dataclasses.replace(case.vehicle, dry_mass=0.0))
+    model = AscentModel(free.vehicle, standard_atmosphere())
+    ap = ascent.build_ascent(free, model)
+    best = None
+    for climb, rocket in ascent.TERMINAL_GUESSES:
+        trial = ocp.solve(
+            ap.problem,
+            ascent.initial_guess(ap, climb_deg=climb, rocket=rocket),
+            transcription=free.numerics.transcription,
+            meshes=meshes,
+            max_refinements=0,
+            tolerance=1.0,
+            options=options,
+        )
+        if trial.status == "Solve_Succeeded" and (best is None or trial.objective < best.objective):
+            best = trial
+    if best is None:
+        return "the orbit is not reached even without the dry-mass floor"
+    m_orbit = -(best.objective - ascent.TIME_PENALTY * best.final_time)
+    dry = case.vehicle.dry_mass
+    if m_orbit < dry:
+        return (
+            f"the propellant cannot reach this orbit: without the dry-mass floor the best "
+            f"ascent puts {m_orbit:,.0f} kg into orbit, {dry - m_orbit:,.0f} kg below the dry "
+            f"mass {dry:,.0f} kg"
+        )
+    return f"without the dry-mass floor the orbit is reached with {m_orbit:,.0f} kg"
 
 
 def initial_meshes(case: Case, n_phases: int) -> list[np.ndarray]:
@@ -193,9 +233,7 @@ def run_optimize(
     )
     if starts:
         sol.iterations += int(sum(s_["iterations"] for s_ in starts))
-    report = ocp.verify(
-        ap.problem, sol, state_tolerance=state_tol, path_tolerance=path_tol
-    )
+    report = ocp.verify(ap.problem, sol, state_tolerance=state_tol, path_tolerance=path_tol)
     arrays = ascent.trajectory_arrays(ap, sol)
     last = sol.phases[-1]
     v_e, g_e, m_e = (last.x[i, -1] for i in (0, 1, 3))
@@ -214,6 +252,8 @@ def run_optimize(
     )
     success = sol.success and report.passed
     message = sol.message + "; " + report.message
+    if sol.status != "Solve_Succeeded" and case.vehicle.dry_mass > 0:
+        message = _diagnose_propellant(case, meshes, options) + "; " + message
     return OptimizeOutcome(
         ascent=ap,
         solution=sol,

@@ -98,10 +98,11 @@ def test_help_teaches_commands_and_exit_codes():
     res = runner.invoke(app, ["--help"])
     assert res.exit_code == 0
     text = " ".join(res.stdout.split())
-    assert "validate" in text and "show" in text
+    assert "validate" in text and "show" in text and "optimize" in text
     assert "Exit codes: 0 success; 1" in text and "2 bad input" in text
     assert "configs/paper.yaml" in text
-    for later in ("optimize", "sweep"):  # only commands that exist are registered
+    assert runner.invoke(app, ["optimize", "--help"]).exit_code == 0
+    for later in ("reduce", "guide", "sweep"):  # only commands that exist are registered
         assert runner.invoke(app, [later, "--help"]).exit_code == 2
 
 

@@ -82,7 +82,7 @@ def test_orbit_out_of_reach_exits_1_and_names_what_fails(tmp_path):
     result = read_result(out)
     assert not result.success
     assert "IPOPT failed" in result.message
-    assert "mass in orbit above the dry mass" in result.message or "insertion" in result.message
+    assert "the propellant cannot reach this orbit" in result.message
 
 
 def test_ascent_transcriptions_agree_on_the_quick_case():
