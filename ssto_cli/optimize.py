@@ -106,7 +106,7 @@ class OptimizeOutcome:
 
 
 def _diagnose_propellant(case: Case, meshes: list, options: ocp.SolverOptions) -> str:
-    """After a failed solve: would the orbit be reached if the dry mass did not bind?
+    """Tell, after a failed solve, whether the orbit is reached if the dry mass does not bind.
 
     Solves the same ascent on the first mesh without the dry-mass floor. If that succeeds
     with a mass in orbit below the dry mass, the propellant is what cannot be met.
