@@ -27,14 +27,26 @@ def refine_mesh(mesh: np.ndarray, errors: np.ndarray, tolerance: float, order: i
     """Split each segment whose error exceeds ``tolerance``.
 
     A segment of error e is split into ceil((e/tol)^(1/(order+1))) equal parts, at least two
-    and at most eight: the local error of a scheme of global order p falls as h^(p+1).
+    and at most eight: the local error of a scheme of global order p falls as h^(p+1). The
+    neighbours of a segment whose error is over ten times the tolerance are halved too: such
+    an error is usually a switch of the controls (a rocket burn starting, say), which moves by
+    up to a segment when the problem is solved again on the finer mesh; without the
+    neighbours it lands in a coarse segment and the error comes back.
     """
+    errors = np.asarray(errors, float)
+    parts = np.ones(len(errors), dtype=int)
+    over = errors > tolerance
+    parts[over] = np.clip(
+        np.ceil((errors[over] / tolerance) ** (1.0 / (order + 1))), 2, 8
+    ).astype(int)
+    big = np.flatnonzero(errors > 10.0 * tolerance)
+    for k in np.concatenate([big - 1, big + 1]):
+        if 0 <= k < len(errors):
+            parts[k] = max(parts[k], 2)
     new = [mesh[0]]
-    for k, e in enumerate(errors):
+    for k in range(len(errors)):
         a, b = mesh[k], mesh[k + 1]
-        if e > tolerance:
-            parts = int(np.clip(math.ceil((e / tolerance) ** (1.0 / (order + 1))), 2, 8))
-            new.extend(a + (b - a) * np.arange(1, parts) / parts)
+        new.extend(a + (b - a) * np.arange(1, parts[k]) / parts[k])
         new.append(b)
     return np.asarray(new)
 
