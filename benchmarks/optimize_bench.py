@@ -26,6 +26,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--cases", nargs="+", default=["paper-q", "paper-qa", "paper-qaQ"])
+    ap.add_argument("--neighbour", action="store_true",
+                    help="also time paper-qaQ warm-started from the paper-qa optimum")
     args = ap.parse_args()
     print(f"machine: {platform.processor() or platform.machine()}, {platform.system()}, "
           f"python {platform.python_version()}")
@@ -50,6 +52,26 @@ def main() -> None:
         print(f"| {name} | {statistics.median(cold_t):.1f} | {statistics.median(cold_i):.0f} | "
               f"{statistics.median(warm_t):.1f} | {statistics.median(warm_i):.0f} | {nodes} | "
               f"{rss:.0f} |", flush=True)
+    if args.neighbour:
+        neighbour(args.repeat)
+
+
+def neighbour(repeat: int = 3) -> None:
+    """paper-qaQ warm-started from the paper-qa optimum (primal guess, no multi-start)."""
+    from ssto_cli import ocp
+
+    qa = run_optimize(load_case(ROOT / "configs" / "paper-qa.yaml").case)
+    guesses = [ocp.PhaseGuess.from_phase_solution(p) for p in qa.solution.phases]
+    case = load_case(ROOT / "configs" / "paper-qaQ.yaml").case
+    t, it = [], []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        o = run_optimize(case, guesses=guesses)
+        t.append(time.perf_counter() - t0)
+        it.append(o.solution.iterations)
+    print(f"paper-qaQ from the paper-qa optimum: {statistics.median(t):.1f} s, "
+          f"{statistics.median(it):.0f} IPOPT iterations (median of {repeat}); "
+          f"success {o.success}, mass in orbit {o.mass_in_orbit:,.0f} kg")
 
 
 if __name__ == "__main__":
