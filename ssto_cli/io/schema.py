@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -41,7 +41,8 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from ssto_cli.constants import G0
-from ssto_cli.units import DIMENSIONS, UnitError, format_quantity, parse_quantity
+from ssto_cli.io.quantities import quantity_parser
+from ssto_cli.units import format_quantity, parse_quantity
 
 __all__ = [
     "MAX_ITERATIONS_LIMIT",
@@ -237,35 +238,7 @@ def validation_problems(
 _ANGLE_UNIT = re.compile(r"\b(rad|radian|radians|deg|degree|degrees)\b")
 
 
-def _quantity(
-    dimension: str, *, positive: bool = False, nonnegative: bool = False, scale: float = 1.0
-) -> Callable[[Any], float]:
-    """Return a validator turning a unit string into a finite SI float (divided by ``scale``)."""
-    dim = DIMENSIONS[dimension]
-
-    def parse(value: Any) -> float:
-        try:
-            si = parse_quantity(value, dimension)
-        except UnitError as exc:
-            raise PydanticCustomError("quantity", "{reason}", {"reason": str(exc)}) from None
-        if not math.isfinite(si):
-            raise PydanticCustomError(
-                "quantity_finite", "expected a finite {dim}; got {text}",
-                {"dim": dim.name, "text": repr(value)},
-            )
-        if positive and not si > 0.0:
-            raise PydanticCustomError(
-                "quantity_positive", "expected a positive {dim} (above zero); got {text}",
-                {"dim": dim.name, "text": repr(value)},
-            )
-        if nonnegative and si < 0.0:
-            raise PydanticCustomError(
-                "quantity_nonnegative", "expected a {dim} of zero or more; got {text}",
-                {"dim": dim.name, "text": repr(value)},
-            )
-        return si / scale
-
-    return parse
+_quantity = quantity_parser
 
 
 def _angular_rate(value: Any) -> float:

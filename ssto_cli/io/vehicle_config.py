@@ -41,7 +41,7 @@ from pydantic_core import PydanticCustomError
 from pydantic_core.core_schema import ErrorType
 
 from ssto_cli.constants import G0
-from ssto_cli.units import DIMENSIONS, UnitError, parse_quantity
+from ssto_cli.io.quantities import quantity_parser
 
 __all__ = [
     "AERO_MODELS",
@@ -90,30 +90,7 @@ class VehicleFileError(ValueError):
 # --- quantities -----------------------------------------------------------------------------
 def _quantity(dimension: str, *, positive: bool = False, nonnegative: bool = False) -> Any:
     """Annotated float read from a unit string of ``dimension`` (SI inside)."""
-    dim = DIMENSIONS[dimension]
-
-    def parse(value: Any) -> float:
-        try:
-            si = parse_quantity(value, dimension)
-        except UnitError as exc:
-            raise PydanticCustomError("quantity", "{reason}", {"reason": str(exc)}) from None
-        if not math.isfinite(si):
-            raise PydanticCustomError(
-                "quantity_finite", "expected a finite {dim}; got {text}",
-                {"dim": dim.name, "text": repr(value)},
-            )
-        if positive and not si > 0.0:
-            raise PydanticCustomError(
-                "quantity_positive", "expected a positive {dim} (above zero); got {text}",
-                {"dim": dim.name, "text": repr(value)},
-            )
-        if nonnegative and si < 0.0:
-            raise PydanticCustomError(
-                "quantity_nonnegative", "expected a {dim} of zero or more; got {text}",
-                {"dim": dim.name, "text": repr(value)},
-            )
-        return si
-
+    parse = quantity_parser(dimension, positive=positive, nonnegative=nonnegative)
     return Annotated[float, BeforeValidator(parse)]
 
 
