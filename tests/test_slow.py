@@ -1,0 +1,87 @@
+"""Zeroth-order slow control, Eq. (21): the search finds the brute-force global maximum."""
+
+import numpy as np
+import pytest
+
+from ssto_cli import constants as C
+from ssto_cli.slow import _candidates, objective_grid, slow_control
+
+
+def _state(model, mach, h, mass):
+    v = mach * float(model.atmosphere.speed_of_sound(h))
+    return float(model.specific_energy(v, model.earth_radius + h)), mass
+
+
+@pytest.mark.parametrize(
+    ("mach", "h", "frac", "active"),
+    [
+        (3.2, 14e3, 1.0, "dynamic_pressure"),  # on the q boundary
+        (12.0, 32e3, 0.8, "axial_load"),  # on the 1 g boundary, above the q line
+        (19.0, 40e3, 0.62, "heating"),  # on the heating boundary
+    ],
+)
+def test_slow_control_is_the_brute_force_global_maximum(
+    paper_case, paper_model, mach, h, frac, active
+):
+    model, cons = paper_model, paper_case.constraints
+    energy, mass = _state(model, mach, h, frac * paper_case.initial.mass)
+    sc = slow_control(model, cons, energy, mass, (10e3, 100e3))
+    # brute force: every candidate throttle setting on a 2000-point altitude grid
+    grid = np.linspace(10e3, 100e3, 2000)
+    best = -np.inf
+    for eta_ab, eta_r, mode in _candidates(len(model.vehicle.engine.modes)):
+        j, _, ok = objective_grid(model, cons, energy, mass, grid, eta_ab, eta_r, mode)
+        if ok.any():
+            best = max(best, float(j[ok].max()))
+    assert sc.objective >= best * (1 - 1e-4)
+    assert sc.active == active
+    # the bound that binds is the one named: its value sits at the limit
+    r = model.earth_radius + sc.altitude
+    v = float(model.speed_from_energy(energy, r))
+    if active == "dynamic_pressure":
+        q = float(model.flight_condition(v, r).dynamic_pressure)
+        assert q == pytest.approx(cons.dynamic_pressure.limit, rel=5e-3)
+    if active == "heating":
+        assert float(model.heating_rate(v, r)) == pytest.approx(cons.heating.limit, rel=5e-3)
+
+
+def test_unconstrained_point_is_a_local_maximum_in_altitude(paper_case, paper_model):
+    """Off every boundary, moving away from r_o in altitude does not raise Eq. (21)."""
+    from dataclasses import replace
+
+    cons = paper_case.constraints
+    free = replace(
+        cons,
+        axial_load=replace(cons.axial_load, enabled=False),
+        dynamic_pressure=replace(cons.dynamic_pressure, enabled=False),
+        heating=replace(cons.heating, enabled=False),
+    )
+    model = paper_model
+    energy, mass = _state(model, 8.0, 27e3, 0.9 * paper_case.initial.mass)
+    sc = slow_control(model, free, energy, mass, (10e3, 100e3))
+    assert sc.active == ""
+    for dh in (-200.0, 200.0):
+        j, _, ok = objective_grid(
+            model, free, energy, mass, np.array([sc.altitude + dh]), sc.eta_ab, sc.eta_r, sc.mode
+        )
+        assert ok[0] and j[0] <= sc.objective * (1 + 1e-9)
+
+
+def test_throttle_logic_of_eq_22(paper_case, paper_model):
+    """Case (I): air-breather at full throttle; the rocket only where it raises the
+    effective Isp, so at M 12 (effective Isp of the scramjet well above 450 s) it is off."""
+    model = paper_model
+    energy, mass = _state(model, 12.0, 32e3, 0.8 * paper_case.initial.mass)
+    sc = slow_control(model, paper_case.constraints, energy, mass, (10e3, 100e3))
+    assert sc.eta_ab == 1.0 and sc.eta_r == 0.0
+    r = model.earth_radius + sc.altitude
+    v = float(model.speed_from_energy(energy, r))
+    f = model.forces(v, r, sc.alpha, 1.0, 0.0, sc.mode)
+    isp_ab = float(
+        model.vehicle.engine.specific_impulse(
+            float(v / model.atmosphere.speed_of_sound(sc.altitude)), sc.altitude, sc.mode
+        )
+    )
+    effective = (float(f.thrust) - float(f.drag)) / float(f.thrust) * isp_ab
+    assert effective > model.vehicle.rocket.specific_impulse
+    assert C.G0 > 0
