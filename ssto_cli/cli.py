@@ -444,6 +444,108 @@ def optimize(
     write_result_and_exit(result, out, case_name=loaded.name, quiet=quiet)
 
 
+_REDUCE_UNITS: dict[str, tuple[str, str]] = {
+    "time": ("s", "time since the initial state"),
+    "energy": ("J/kg", "specific energy E"),
+    "mass": ("kg", "mass m"),
+    "altitude": ("m", "slow-manifold altitude r_s - R_E"),
+    "velocity": ("m/s", "V(E, r_s)"),
+    "flight_path_angle": ("rad", "gamma_s (0 at zeroth order, gamma_1 of Eq. 23a at first)"),
+    "lift": ("N", "slow lift L_s = L_o (Eq. 10b, with the thrust's normal component)"),
+    "alpha": ("rad", "angle of attack of level flight"),
+    "throttle_airbreather": ("1", "air-breather throttle eta_ab"),
+    "throttle_rocket": ("1", "rocket throttle eta_r"),
+    "mode": ("1", "air-breathing mode index (0 ramjet, 1 scramjet)"),
+    "active_constraint": ("1", "active limit: 0 none, 1 q, 2 axial load, 3 heating, 4 normal"),
+    "mach": ("1", "Mach number"),
+    "dynamic_pressure": ("Pa", "dynamic pressure q (Eq. 5)"),
+    "axial_load": ("g0", "axial load factor a (Eq. 6a)"),
+    "normal_load": ("g0", "normal load factor n (Eq. 6b)"),
+    "heating": ("W/m**2", "heating rate Q (Eq. 7)"),
+    "slow_objective": ("J/kg/kg", "Eq. (21): energy gained per kg of propellant"),
+}
+
+
+@app.command()
+def reduce(
+    case: Annotated[Path, typer.Argument(metavar="CASE.yaml", show_default=False,
+                                         help="The case file.")],
+    out: Annotated[Path | None, typer.Option("--out", "-o", metavar="RESULT.h5",
+                                             help="Result file (default: under runs/).")] = None,
+    order: Annotated[int, typer.Option("--order", min=0, max=1,
+                                       help="Slow-manifold order: 0 (gamma_s = 0) or 1 "
+                                            "(gamma_s = gamma_1, Eq. 23a).")] = 0,
+    steps: Annotated[int, typer.Option("--steps", min=10, max=5000,
+                                       help="Energy steps of the march.")] = 240,
+    plot: Annotated[Path | None, typer.Option("--plot", metavar="DIR", help=_PLOT_HELP)] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q",
+                                        help="No progress or tables.")] = False,
+) -> None:
+    """Fly the reduced-order minimum-fuel trajectory on the slow manifold (Eqs. 8-23).
+
+    At each energy the slow control maximizes Eq. (21) over altitude and throttles (coarse
+    altitude grid, local refinement, best of the candidates of Eq. 22), with the limits
+    bounding the altitude; the slow state (E, m) is marched in energy to past the case's
+    final Mach number. Exit 1 if the march stops before it (result written).
+
+    Example: ssto reduce configs/paper.yaml --order 1 --out runs/reduce.h5 --plot runs/reduce
+    """
+    loaded = load_case_or_exit(case)
+    plot_dir = _plot_dir(plot)
+    from ssto_cli.atmosphere import standard_atmosphere
+    from ssto_cli.dynamics import AscentModel
+    from ssto_cli.io.results import CaseRecord, Result, Scalar, Stopwatch, trajectory_key_figures
+    from ssto_cli.reduce import reduced_trajectory
+
+    clock = Stopwatch()
+    c = loaded.case
+    model = AscentModel(c.vehicle, standard_atmosphere())
+    info(f"reduce {case}: order {order}, {steps} energy steps", quiet=quiet)
+
+    def progress(k: int, n: int) -> None:
+        if k % max(1, n // 10) == 0:
+            info(f"  step {k}/{n}", quiet=quiet)
+
+    rt = reduced_trajectory(c, model, order=order, steps=steps, progress=progress)
+    arrays = _arrays_to_series(rt.arrays, _REDUCE_UNITS)
+    summary = dict(trajectory_key_figures(arrays, c.target.final_mach))
+    mach, act = rt.arrays["mach"], rt.arrays["active_constraint"]
+    names = {1.0: "dynamic_pressure", 2.0: "axial_load", 3.0: "heating", 4.0: "normal_load"}
+    arcs: list[str] = []
+    start = 0
+    for i in range(1, len(act) + 1):
+        if i == len(act) or act[i] != act[start]:
+            if act[start] in names and i - start >= 2:
+                arcs.append(f"{names[act[start]]} M {mach[start]:.1f}-{mach[i - 1]:.1f}")
+            start = i
+    summary.update(
+        order=Scalar(order, "1", "slow-manifold order"),
+        time_to_final_mach_s=Scalar(
+            float(np.interp(c.target.final_mach, mach, rt.arrays["time"])), "s",
+            "time to the final Mach number"),
+        constraint_sequence=Scalar(", ".join(arcs), "", "arcs on which a limit is active"),
+    )
+    result = Result("reduce", rt.success, rt.message, arrays, summary,
+                    CaseRecord.from_loaded(loaded), clock.provenance(extra={"order": order,
+                                                                             "steps": steps}))
+    if plot_dir is not None:
+        from ssto_cli.report import plots
+
+        runs = [(f"{c.name} (slow, order {order})", rt.arrays)]
+        lim = _limits(c)
+        plots.plot_altitude_velocity(plot_dir / "altitude_velocity.png", runs,
+                                     lim["dynamic_pressure"], lim["heating"],
+                                     title=f"Reduced-order trajectory: {c.name}")
+        plots.plot_constraints(plot_dir / "constraints.png", runs, lim)
+        plots.plot_controls(plot_dir / "controls.png", runs)
+        info(f"wrote figures to {plot_dir}", quiet=quiet)
+    if not quiet:
+        from ssto_cli.report.tables import result_table
+
+        _stdout_console().print(result_table(result, source=str(out or "runs/")))
+    write_result_and_exit(result, out, case_name=loaded.name, quiet=quiet)
+
+
 def main() -> None:
     """Run the ``ssto`` command (the console-script entry point).
 

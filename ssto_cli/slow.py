@@ -27,7 +27,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from ssto_cli.case import Constraints
 from ssto_cli.dynamics import AscentModel
@@ -65,31 +64,38 @@ class SlowControl:
     active: str
 
 
-def _level_alpha(
-    model: AscentModel,
-    energy: float,
-    mass: float,
-    h: np.ndarray,
-    eta_ab: float,
-    eta_r: float,
-    mode: int,
-) -> np.ndarray:
-    """Alpha of level flight, L + T sin(alpha) = m (mu/r^2 - V^2/r), by bisection (numpy)."""
+def _level_alpha(model: AscentModel, energy: float, mass: float, h: np.ndarray,
+                 eta_ab: float, eta_r: float, mode: int, iterations: int = 6) -> np.ndarray:
+    """Alpha of level flight, L + T sin(alpha) = m (mu/r^2 - V^2/r), by Newton (numpy).
+
+    The residual is nearly linear in alpha (C_L is, over the fits' range), so a few
+    safeguarded Newton steps from the lift-only estimate converge to 1e-9 rad; the slope is a
+    central difference of the same residual. The result is clamped to the alpha range (the
+    caller checks whether level flight is then reached).
+    """
     aero = model.vehicle.aero
     r = model.earth_radius + h
     with np.errstate(invalid="ignore"):  # above r = -mu/E: no speed; masked by the caller
         v = model.speed_from_energy(energy, r)
         need = model.level_flight_lift(energy, mass, r)
     v = np.nan_to_num(v)
-    lo = np.full(h.shape, aero.alpha_min)
-    hi = np.full(h.shape, aero.alpha_max)
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        f = model.forces(v, r, mid, eta_ab, eta_r, mode)
-        above = f.lift + f.thrust * np.sin(mid) > need
-        hi = np.where(above, mid, hi)
-        lo = np.where(above, lo, mid)
-    return 0.5 * (lo + hi)
+    need = np.nan_to_num(need)
+
+    def residual(alpha: np.ndarray) -> np.ndarray:
+        f = model.forces(v, r, alpha, eta_ab, eta_r, mode)
+        return f.lift + f.thrust * np.sin(alpha) - need
+
+    fc = model.flight_condition(v, r)
+    qs = np.maximum(fc.dynamic_pressure * model.vehicle.reference_area, 1e-9)
+    alpha = np.clip(aero.alpha_from_lift_coefficient(fc.mach, need / qs), aero.alpha_min,
+                    aero.alpha_max)
+    step = 1e-5
+    for _ in range(iterations):
+        f0 = residual(alpha)
+        slope = (residual(alpha + step) - residual(alpha - step)) / (2 * step)
+        slope = np.where(np.abs(slope) > 1e-9, slope, 1e-9)
+        alpha = np.clip(alpha - f0 / slope, aero.alpha_min, aero.alpha_max)
+    return alpha
 
 
 def objective_grid(
@@ -153,6 +159,7 @@ def slow_control(
     mass: float,
     altitude_range: tuple[float, float],
     samples: int = 120,
+    candidates: list[tuple[float, float, int]] | None = None,
 ) -> SlowControl:
     """Maximize Eq. (21) at (E, m): coarse altitude grid, local refinement, best of all.
 
@@ -169,6 +176,8 @@ def slow_control(
         would vanish (r = -mu/E).
     samples
         Points of the coarse grid.
+    candidates
+        (eta_ab, eta_r, mode) settings to compare; default: all of Eq. (22)'s.
 
     Raises
     ------
@@ -180,38 +189,36 @@ def slow_control(
     hi = min(hi, r_top - model.earth_radius - 1.0)
     grid = np.linspace(lo, hi, samples)
     best: SlowControl | None = None
-    for eta_ab, eta_r, mode in _candidates(len(model.vehicle.engine.modes)):
+    settings = candidates if candidates is not None else _candidates(
+        len(model.vehicle.engine.modes)
+    )
+    for eta_ab, eta_r, mode in settings:
         j, alpha, ok = objective_grid(model, constraints, energy, mass, grid, eta_ab, eta_r, mode)
         if not ok.any():
             continue
         jm = np.where(ok, j, -np.inf)
         # local maxima of the feasible samples, ends included (a limit often binds there)
-        idx = [
-            i
-            for i in range(samples)
-            if ok[i] and (i == 0 or jm[i] >= jm[i - 1]) and (i == samples - 1 or jm[i] >= jm[i + 1])
-        ]
+        idx = [i for i in range(samples) if ok[i]
+               and (i == 0 or jm[i] >= jm[i - 1]) and (i == samples - 1 or jm[i] >= jm[i + 1])]
         for i in idx:
             a, b = grid[max(i - 1, 0)], grid[min(i + 1, samples - 1)]
-
-            def neg(hh: float, eta_ab=eta_ab, eta_r=eta_r, mode=mode) -> float:
-                jj, _, okk = objective_grid(
-                    model, constraints, energy, mass, np.array([hh]), eta_ab, eta_r, mode
-                )
-                # infeasible: a large finite value keeps the parabolic steps well defined
-                return -float(jj[0]) if okk[0] else 1e30
-
-            res = minimize_scalar(neg, bounds=(a, b), method="bounded", options={"xatol": 1.0})
-            h_best, j_best = (res.x, -res.fun) if res.fun < 1e29 else (grid[i], jm[i])
-            if j_best < jm[i]:
-                h_best, j_best = grid[i], jm[i]
+            h_best, j_best, al_best = grid[i], jm[i], alpha[i]
+            # two vectorized zooms around the bracket: 41 points each, to ~0.5 m
+            for _ in range(2):
+                fine = np.linspace(a, b, 41)
+                jf, af, okf = objective_grid(model, constraints, energy, mass, fine, eta_ab,
+                                             eta_r, mode)
+                if not okf.any():
+                    break
+                jf = np.where(okf, jf, -np.inf)
+                k = int(np.argmax(jf))
+                if jf[k] >= j_best:
+                    h_best, j_best, al_best = fine[k], jf[k], af[k]
+                width = (b - a) / 40.0
+                a, b = max(fine[k] - width, lo), min(fine[k] + width, hi)
             if best is None or j_best > best.objective:
-                _, al, _ = objective_grid(
-                    model, constraints, energy, mass, np.array([h_best]), eta_ab, eta_r, mode
-                )
-                best = SlowControl(
-                    float(h_best), float(al[0]), eta_ab, eta_r, mode, float(j_best), ""
-                )
+                best = SlowControl(float(h_best), float(al_best), eta_ab, eta_r, mode,
+                                   float(j_best), "")
     if best is None:
         raise ValueError(f"no feasible level flight at E = {energy:.6g} J/kg, m = {mass:.6g} kg")
     return _with_active(model, constraints, energy, mass, best)
