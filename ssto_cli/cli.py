@@ -515,7 +515,7 @@ def reduce(
     start = 0
     for i in range(1, len(act) + 1):
         if i == len(act) or act[i] != act[start]:
-            if act[start] in names and i - start >= 2:
+            if act[start] in names:
                 arcs.append(f"{names[act[start]]} M {mach[start]:.1f}-{mach[i - 1]:.1f}")
             start = i
     summary.update(

@@ -102,7 +102,8 @@ def test_help_teaches_commands_and_exit_codes():
     assert "Exit codes: 0 success; 1" in text and "2 bad input" in text
     assert "configs/paper.yaml" in text
     assert runner.invoke(app, ["optimize", "--help"]).exit_code == 0
-    for later in ("reduce", "guide", "sweep"):  # only commands that exist are registered
+    assert runner.invoke(app, ["reduce", "--help"]).exit_code == 0
+    for later in ("guide", "sweep"):  # only commands that exist are registered
         assert runner.invoke(app, [later, "--help"]).exit_code == 2
 
 

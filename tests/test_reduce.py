@@ -1,0 +1,65 @@
+"""`ssto reduce`: the slow trajectory end to end, and gamma_1 of Eq. (23a)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from ssto_cli.cli import app
+from ssto_cli.io.results import read_result, summary_json
+
+ROOT = Path(__file__).resolve().parents[1]
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def first_order(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reduce") / "r1.h5"
+    res = runner.invoke(app, ["reduce", str(ROOT / "configs" / "paper-qaQ.yaml"), "--order", "1",
+                              "--steps", "40", "--out", str(out), "-q"])
+    return res, out
+
+
+def test_reduce_cli_end_to_end(first_order):
+    res, out = first_order
+    assert res.exit_code == 0, res.output
+    result = read_result(out)
+    js = summary_json(result, out)
+    assert result.kind == "reduce" and result.success
+    # the paper's sequence on the slow manifold: q, then 1 g, then heating
+    seq = [part.split(" M ")[0] for part in js["constraint_sequence"].split(", ")]
+    assert seq == ["dynamic_pressure", "axial_load", "heating"]
+    assert 0.40 < js["fuel_to_mach21_kg"] / 127_006 < 0.55
+    a = {k: s.values for k, s in result.arrays.items()}
+    assert np.all(np.diff(a["energy"]) > 0) and np.all(np.diff(a["mass"]) < 0)
+    assert a["mach"][-1] > 21
+    # limits hold on the slow manifold (level-flight values)
+    assert a["dynamic_pressure"].max() <= 95760.52 * (1 + 1e-3)
+    assert np.abs(a["axial_load"]).max() <= 1 + 1e-3
+
+
+def test_gamma_1_matches_the_slope_of_r_o_along_the_trajectory(first_order):
+    """Eq. (23a): V gamma_1 = dr_o/dt along the slow trajectory (chain rule)."""
+    _, out = first_order
+    a = {k: s.values for k, s in read_result(out).arrays.items()}
+    t, h, v, g = a["time"], a["altitude"], a["velocity"], a["flight_path_angle"]
+    slope = np.gradient(h, t) / v
+    # compare away from the arc junctions, where r_o(E) has a kink
+    act = a["active_constraint"]
+    smooth = np.ones_like(t, dtype=bool)
+    for i in np.flatnonzero(np.diff(act) != 0):
+        smooth[max(i - 2, 0) : i + 4] = False
+    smooth[:2] = smooth[-2:] = False
+    assert smooth.sum() > 20
+    np.testing.assert_allclose(g[smooth], slope[smooth], atol=2e-4, rtol=0.05)
+    assert g[smooth].mean() > 0  # the slow manifold climbs
+
+
+def test_zeroth_order_has_level_flight(tmp_path):
+    out = tmp_path / "r0.h5"
+    res = runner.invoke(app, ["reduce", str(ROOT / "configs" / "small" / "quick.yaml"),
+                              "--steps", "20", "--out", str(out), "-q"])
+    assert res.exit_code == 0, res.output
+    a = {k: s.values for k, s in read_result(out).arrays.items()}
+    assert np.all(a["flight_path_angle"] == 0.0)
