@@ -333,6 +333,27 @@ def initial_guess(
     t_arr, h_arr, m_arr = np.array(t), np.array(hs), np.array(m)
     dh = np.gradient(h_arr, t_arr)
     gam = np.arcsin(np.clip(dh / speeds, -0.5, 0.5))
+    return guess_with_climb(ap, t_arr, speeds, gam, h_arr, m_arr, np.asarray(alphas),
+                            np.asarray(modes), climb_deg=climb_deg, rocket=rocket)
+
+
+def guess_with_climb(
+    ap: AscentProblem, t_arr: np.ndarray, speeds: np.ndarray, gam: np.ndarray,
+    h_arr: np.ndarray, m_arr: np.ndarray, alphas: np.ndarray, modes: np.ndarray,
+    climb_deg: float | None = None, rocket: bool = False,
+) -> list[ocp.PhaseGuess]:
+    """Phase guesses from an air-breathing ascent (samples in time), plus a terminal climb.
+
+    The climb is a straight line in altitude and speed at ``climb_deg`` (default
+    :data:`CLIMB_GUESS_DEG`) to the insertion speed at the edge, the air-breather at full
+    throttle and the rocket on or off; the phases split where the mode first changes. Used
+    by :func:`initial_guess` and to start the optimizer from a reduced-order trajectory.
+    """
+    case, model = ap.case, ap.model
+    ic, tg = case.initial, case.target
+    re = model.earth_radius
+    alphas = np.asarray(alphas, float)
+    modes = [int(k) for k in np.asarray(modes)]
     # terminal climb: a shallow straight climb to the edge (the optimum zooms up at about
     # 1 deg on its air-breathing momentum), the mass held and the rocket off
     r_edge, r_orbit = re + tg.atmosphere_edge, re + tg.orbit_altitude
