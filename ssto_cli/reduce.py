@@ -22,7 +22,15 @@ from ssto_cli.case import Case
 from ssto_cli.dynamics import AscentModel
 from ssto_cli.slow import SlowControl, slow_control
 
-__all__ = ["ReducedTrajectory", "first_order_gamma", "reduced_trajectory", "ACTIVE_CODES"]
+__all__ = [
+    "ACTIVE_CODES",
+    "ReducedTrajectory",
+    "SlowManifold",
+    "SlowPoint",
+    "first_order_gamma",
+    "first_order_terms",
+    "reduced_trajectory",
+]
 
 ACTIVE_CODES = {"": 0.0, "dynamic_pressure": 1.0, "axial_load": 2.0, "heating": 3.0,
                 "normal_load": 4.0}
@@ -54,7 +62,13 @@ def _rates(model: AscentModel, energy: float, mass: float, sc: SlowControl) -> t
 
 def first_order_gamma(model: AscentModel, case: Case, energy: float, mass: float,
                       sc: SlowControl) -> float:
-    """gamma_1 of Eq. (23a) by central differences of r_o(E, m), rad.
+    """gamma_1 of Eq. (23a) by central differences of r_o(E, m), rad."""
+    return first_order_terms(model, case, energy, mass, sc)[0]
+
+
+def first_order_terms(model: AscentModel, case: Case, energy: float, mass: float,
+                      sc: SlowControl) -> tuple[float, float, float]:
+    """(gamma_1, dr_o/dE, dr_o/dm) at (E, m): Eq. (23a) by central differences of r_o.
 
     The perturbed slow controls are searched near r_o (within 1.5 km, the same throttle
     setting and mode), where a step of 0.04 % of |E| or 50 kg moves r_o by metres.
@@ -70,7 +84,7 @@ def first_order_gamma(model: AscentModel, case: Case, energy: float, mass: float
 
     r_e = (r_o(energy + dE, mass) - r_o(energy - dE, mass)) / (2 * dE)
     r_m = (r_o(energy, mass + dm) - r_o(energy, mass - dm)) / (2 * dm)
-    return float((r_e * de_dt + r_m * (-mdot)) / v)
+    return float((r_e * de_dt + r_m * (-mdot)) / v), float(r_e), float(r_m)
 
 
 def reduced_trajectory(
@@ -107,7 +121,9 @@ def reduced_trajectory(
             message = str(exc)
             break
         v, f, de_dt, mdot = _rates(model, e, m, sc)
-        gamma = first_order_gamma(model, case, e, m, sc) if order == 1 else 0.0
+        gamma, _, r_m = (
+            first_order_terms(model, case, e, m, sc) if order == 1 else (0.0, 0.0, 0.0)
+        )
         r = re + sc.altitude
         fc = model.flight_condition(v, r)
         axial, normal = model.load_factors(f.thrust, f.lift, f.drag, sc.alpha, m)
@@ -119,6 +135,7 @@ def reduced_trajectory(
             "mach": float(fc.mach), "dynamic_pressure": float(fc.dynamic_pressure),
             "axial_load": float(axial), "normal_load": float(normal),
             "heating": float(model.heating_rate(v, r)), "slow_objective": sc.objective,
+            "altitude_mass_sensitivity": r_m,
         }
         for key, val in row.items():
             cols.setdefault(key, []).append(float(val))
@@ -156,3 +173,76 @@ def reduced_trajectory(
     elif reached:
         message = f"reached M {case.target.final_mach:g}; then: {message}"
     return ReducedTrajectory(arrays, success, message, order)
+
+
+@dataclass(frozen=True)
+class SlowPoint:
+    """The slow control at one (E, m), for a guidance cycle."""
+
+    altitude: float
+    """r_s - R_E, m."""
+    flight_path_angle: float
+    """gamma_s, rad (0 at zeroth order)."""
+    velocity: float
+    """V_s = V(E, r_s), m/s."""
+    lift: float
+    """L_s = L_o at (E, m, r_s), Eq. (10b), N."""
+    eta_ab: float
+    eta_r: float
+    mode: int
+    active: str
+    """The limit active on the slow manifold there ("" for none)."""
+
+
+class SlowManifold:
+    """The slow control for guidance, evaluated in microseconds.
+
+    Solving Eq. (21) at every guidance cycle costs tens of milliseconds in numpy; a guidance
+    loop needs far less. The slow manifold is therefore tabulated along the reduced-order
+    trajectory in energy, with the first-order sensitivity of r_o to mass from Eq. (23a)'s
+    finite differences:
+
+        r_s(E, m) = r_o(E) + (dr_o/dm)(E) (m - m_ref(E)),   gamma_s(E) = gamma_1(E),
+
+    linear interpolation in E; throttles, mode and active limit from the nearest tabulated
+    energy below; L_s from Eq. (10b) at (E, m, r_s). Off the reference mass history the
+    expansion is first order in m - m_ref.
+
+    Parameters
+    ----------
+    trajectory
+        A :class:`ReducedTrajectory` (order 1 gives gamma_1 and the mass sensitivity; order
+        0 gives gamma_s = 0 and none).
+    model
+        The equations of motion (for V and Eq. 10b).
+    """
+
+    def __init__(self, trajectory: ReducedTrajectory, model: AscentModel) -> None:
+        a = trajectory.arrays
+        self.model = model
+        self.energy = a["energy"]
+        self.altitude = a["altitude"]
+        self.mass = a["mass"]
+        self.gamma = a["flight_path_angle"]
+        self.sensitivity = a["altitude_mass_sensitivity"]
+        self.eta_ab, self.eta_r = a["throttle_airbreather"], a["throttle_rocket"]
+        self.mode, self.active = a["mode"], a["active_constraint"]
+        self._names = {v: k for k, v in ACTIVE_CODES.items()}
+
+    def __call__(self, energy: float, mass: float) -> SlowPoint:
+        """The slow control at (E, m)."""
+        e = self.energy
+        k = int(min(max(np.searchsorted(e, energy) - 1, 0), len(e) - 2))
+        w = min(max((energy - e[k]) / (e[k + 1] - e[k]), 0.0), 1.0)
+
+        def lin(arr: np.ndarray) -> float:
+            return float(arr[k] + w * (arr[k + 1] - arr[k]))
+
+        h = lin(self.altitude) + lin(self.sensitivity) * (mass - lin(self.mass))
+        r = self.model.earth_radius + h
+        v = float(self.model.speed_from_energy(energy, r))
+        lift = float(self.model.level_flight_lift(energy, mass, r))
+        j = k if w < 1.0 else k + 1
+        return SlowPoint(h, lin(self.gamma), v, lift, float(self.eta_ab[j]),
+                         float(self.eta_r[j]), int(self.mode[j]),
+                         self._names.get(float(self.active[j]), ""))

@@ -63,3 +63,30 @@ def test_zeroth_order_has_level_flight(tmp_path):
     assert res.exit_code == 0, res.output
     a = {k: s.values for k, s in read_result(out).arrays.items()}
     assert np.all(a["flight_path_angle"] == 0.0)
+
+
+def test_slow_manifold_table_reproduces_the_slow_control(first_order, paper_case, paper_model):
+    """The guidance table returns what a fresh Eq. (21) search gives, on and off the
+    reference mass history (first-order mass sensitivity)."""
+    from ssto_cli.reduce import ReducedTrajectory, SlowManifold
+    from ssto_cli.slow import slow_control
+
+    _, out = first_order
+    a = {k: s.values for k, s in read_result(out).arrays.items()}
+    table = SlowManifold(ReducedTrajectory(a, True, "", 1), paper_model)
+    rng = (0.5 * paper_case.initial.altitude, paper_case.target.atmosphere_edge)
+    act = a["active_constraint"]
+    # points inside arcs (the table interpolates linearly across an arc junction's kink)
+    inside = [k for k in range(2, len(act) - 3) if len(set(act[k - 2 : k + 4])) == 1]
+    picks = [inside[len(inside) // 4], inside[len(inside) // 2], inside[-3]]
+    assert {act[k] for k in picks} >= {2.0, 3.0}  # the 1 g and the heating arcs
+    for k in picks:
+        e = 0.5 * (a["energy"][k] + a["energy"][k + 1])
+        for dm in (0.0, 300.0):
+            m = 0.5 * (a["mass"][k] + a["mass"][k + 1]) + dm
+            p = table(e, m)
+            ref = slow_control(paper_model, paper_case.constraints, e, m, rng)
+            assert p.altitude == pytest.approx(ref.altitude, abs=60.0)
+            assert (p.eta_ab, p.eta_r, p.mode) == (ref.eta_ab, ref.eta_r, ref.mode)
+            r = paper_model.earth_radius + p.altitude
+            assert p.lift == pytest.approx(float(paper_model.level_flight_lift(e, m, r)))
