@@ -93,17 +93,16 @@ def reduced_trajectory(
 ) -> ReducedTrajectory:
     """March the slow manifold from the case's initial energy and mass.
 
-    The energy grid runs from the initial E to the energy of level flight at M = 1.1 x
-    ``target.final_mach`` on the dynamic-pressure boundary (to cover the fuel count at M 21),
-    or until no feasible slow control exists (then ``success`` is False if M 21 was not
-    reached).
+    The energy grid runs from the initial E to that of 1.25 x ``target.final_mach`` at 50 km,
+    and the march stops earlier where the air-breather stops paying (the rocket alone gives
+    the larger Eq. 21: the terminal climb of the full-order problem begins there), or where
+    no feasible slow control exists. ``success`` requires the final Mach number reached.
     """
     ic = case.initial
     re = model.earth_radius
     e0 = float(model.specific_energy(ic.velocity, re + ic.altitude))
-    # final energy: speed of 1.1 x final Mach at 45 km
-    v_end = 1.1 * case.target.final_mach * float(model.atmosphere.speed_of_sound(45e3))
-    e1 = float(model.specific_energy(v_end, re + 45e3))
+    v_end = 1.25 * case.target.final_mach * float(model.atmosphere.speed_of_sound(50e3))
+    e1 = float(model.specific_energy(v_end, re + 50e3))
     energies = np.linspace(e0, e1, steps + 1)
     rng = (0.5 * ic.altitude, case.target.atmosphere_edge)
 
@@ -144,6 +143,9 @@ def reduced_trajectory(
             progress(k, steps)
         if k == steps:
             break
+        if sc.eta_ab == 0.0:
+            message = f"the air-breather stops paying at M {row['mach']:.1f} (rocket alone wins)"
+            break
         if de_dt <= 0:
             message = f"the slow control gains no energy at E = {e:.6g} J/kg"
             break
@@ -171,7 +173,11 @@ def reduced_trajectory(
             f"slow trajectory marched to M {arrays['mach'][-1]:.1f} in {len(energies) - 1} steps"
         )
     elif reached:
-        message = f"reached M {case.target.final_mach:g}; then: {message}"
+        message = (
+            f"reached M {case.target.final_mach:g}; the air-breathing slow manifold ends at "
+            f"M {arrays['mach'][-1]:.1f}: {message} (no setting of Eq. 22 meets the limits "
+            f"beyond it; the terminal climb is the full-order problem's)"
+        )
     return ReducedTrajectory(arrays, success, message, order)
 
 

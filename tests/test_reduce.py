@@ -17,7 +17,7 @@ runner = CliRunner()
 def first_order(tmp_path_factory):
     out = tmp_path_factory.mktemp("reduce") / "r1.h5"
     res = runner.invoke(app, ["reduce", str(ROOT / "configs" / "paper-qaQ.yaml"), "--order", "1",
-                              "--steps", "40", "--out", str(out), "-q"])
+                              "--steps", "60", "--out", str(out), "-q"])
     return res, out
 
 
@@ -27,8 +27,12 @@ def test_reduce_cli_end_to_end(first_order):
     result = read_result(out)
     js = summary_json(result, out)
     assert result.kind == "reduce" and result.success
-    # the paper's sequence on the slow manifold: q, then 1 g, then heating
-    seq = [part.split(" M ")[0] for part in js["constraint_sequence"].split(", ")]
+    # the paper's sequence on the slow manifold up to M 21: q, then 1 g, then heating
+    seq = []
+    for part in js["constraint_sequence"].split(", "):
+        name, machs = part.split(" M ")
+        if float(machs.split("-")[0]) < 21 and (not seq or seq[-1] != name):
+            seq.append(name)
     assert seq == ["dynamic_pressure", "axial_load", "heating"]
     assert 0.40 < js["fuel_to_mach21_kg"] / 127_006 < 0.55
     a = {k: s.values for k, s in result.arrays.items()}
