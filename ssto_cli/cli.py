@@ -333,6 +333,25 @@ def _limits(case) -> dict[str, float | None]:
     }
 
 
+def _finish_run(result: Result, out: Path | None, loaded: LoadedCase, plot_dir: Path | None,
+                run: tuple[str, dict], title: str, quiet: bool) -> NoReturn:
+    """Write a run command's figures (with ``--plot``), print its summary, write the result."""
+    if plot_dir is not None:
+        from ssto_cli.report import plots
+
+        lim = _limits(loaded.case)
+        plots.plot_altitude_velocity(plot_dir / "altitude_velocity.png", [run],
+                                     lim["dynamic_pressure"], lim["heating"], title=title)
+        plots.plot_constraints(plot_dir / "constraints.png", [run], lim)
+        plots.plot_controls(plot_dir / "controls.png", [run])
+        info(f"wrote figures to {plot_dir}", quiet=quiet)
+    if not quiet:
+        from ssto_cli.report.tables import result_table
+
+        _stdout_console().print(result_table(result, source=str(out or "runs/")))
+    write_result_and_exit(result, out, case_name=loaded.name, quiet=quiet)
+
+
 @app.command()
 def optimize(
     case: Annotated[Path, typer.Argument(metavar="CASE.yaml", show_default=False,
@@ -426,22 +445,8 @@ def optimize(
         CaseRecord.from_loaded(loaded), clock.provenance(extra=outcome.options),
         status=sol.status, groups={"mesh_history": history},
     )
-    if plot_dir is not None:
-        from ssto_cli.report import plots
-
-        runs = [(c.name, outcome.arrays)]
-        lim = _limits(c)
-        plots.plot_altitude_velocity(plot_dir / "altitude_velocity.png", runs,
-                                     lim["dynamic_pressure"], lim["heating"],
-                                     title=f"Full-order optimum: {c.name}")
-        plots.plot_constraints(plot_dir / "constraints.png", runs, lim)
-        plots.plot_controls(plot_dir / "controls.png", runs)
-        info(f"wrote figures to {plot_dir}", quiet=quiet)
-    if not quiet:
-        from ssto_cli.report.tables import result_table
-
-        _stdout_console().print(result_table(result, source=str(out or "runs/")))
-    write_result_and_exit(result, out, case_name=loaded.name, quiet=quiet)
+    _finish_run(result, out, loaded, plot_dir, (c.name, outcome.arrays),
+                f"Full-order optimum: {c.name}", quiet)
 
 
 _REDUCE_UNITS: dict[str, tuple[str, str]] = {
@@ -528,22 +533,8 @@ def reduce(
     result = Result("reduce", rt.success, rt.message, arrays, summary,
                     CaseRecord.from_loaded(loaded), clock.provenance(extra={"order": order,
                                                                              "steps": steps}))
-    if plot_dir is not None:
-        from ssto_cli.report import plots
-
-        runs = [(f"{c.name} (slow, order {order})", rt.arrays)]
-        lim = _limits(c)
-        plots.plot_altitude_velocity(plot_dir / "altitude_velocity.png", runs,
-                                     lim["dynamic_pressure"], lim["heating"],
-                                     title=f"Reduced-order trajectory: {c.name}")
-        plots.plot_constraints(plot_dir / "constraints.png", runs, lim)
-        plots.plot_controls(plot_dir / "controls.png", runs)
-        info(f"wrote figures to {plot_dir}", quiet=quiet)
-    if not quiet:
-        from ssto_cli.report.tables import result_table
-
-        _stdout_console().print(result_table(result, source=str(out or "runs/")))
-    write_result_and_exit(result, out, case_name=loaded.name, quiet=quiet)
+    _finish_run(result, out, loaded, plot_dir, (f"{c.name} (slow, order {order})", rt.arrays),
+                f"Reduced-order trajectory: {c.name}", quiet)
 
 
 def main() -> None:
