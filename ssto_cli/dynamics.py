@@ -110,17 +110,32 @@ class AscentModel:
     ) -> Forces:
         """Lift, drag, thrust (Eq. 2a) and propellant mass flow (Eqs. 1d, 2b)."""
         fc = self.flight_condition(speed, radius)
+        lift, drag = self.aerodynamic_forces(fc, alpha)
+        thrust, mdot = self.propulsion(fc, eta_ab, eta_r, mode)
+        return Forces(lift, drag, thrust, mdot)
+
+    def aerodynamic_forces(self, fc: FlightCondition, alpha: Any) -> tuple[Any, Any]:
+        """L = C_L q S_ref and D = C_D q S_ref at a flight condition, N."""
         v = self.vehicle
         qs = fc.dynamic_pressure * v.reference_area
-        lift = v.aero.lift_coefficient(fc.mach, alpha) * qs
-        drag = v.aero.drag_coefficient(fc.mach, alpha) * qs
+        return v.aero.lift_coefficient(fc.mach, alpha) * qs, v.aero.drag_coefficient(
+            fc.mach, alpha
+        ) * qs
+
+    def propulsion(self, fc: FlightCondition, eta_ab: Any, eta_r: Any, mode: int) -> tuple:
+        """Thrust (Eq. 2a) and propellant mass flow (Eqs. 1d, 2b) at a flight condition.
+
+        Independent of alpha (the throttles set the thrust, the flight condition its maximum),
+        so callers that vary alpha at a fixed state evaluate the engine once.
+        """
+        v = self.vehicle
         t_ab = eta_ab * v.engine.max_thrust(fc.mach, fc.altitude, mode)
         t_r = eta_r * v.rocket.max_thrust
         isp_ab = v.engine.specific_impulse(fc.mach, fc.altitude, mode)
         # Eq. (2b) is the thrust-weighted harmonic mean of the two Isp; written as the sum of
         # the two propellant flows it has no 0/0 at zero throttle.
         mdot = t_ab / (self.g0 * isp_ab) + t_r / (self.g0 * v.rocket.specific_impulse)
-        return Forces(lift, drag, t_ab + t_r, mdot)
+        return t_ab + t_r, mdot
 
     # --- Eq. (1) ----------------------------------------------------------------------------
     def rates(

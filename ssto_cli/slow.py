@@ -30,6 +30,7 @@ import numpy as np
 
 from ssto_cli.case import Constraints
 from ssto_cli.dynamics import AscentModel
+from ssto_cli.vehicle.aero import invert_lift_coefficient
 
 __all__ = ["SlowControl", "slow_control", "objective_grid"]
 
@@ -65,13 +66,13 @@ class SlowControl:
 
 
 def _level_alpha(model: AscentModel, energy: float, mass: float, h: np.ndarray,
-                 eta_ab: float, eta_r: float, mode: int, iterations: int = 6) -> np.ndarray:
+                 eta_ab: float, eta_r: float, mode: int, iterations: int = 4) -> np.ndarray:
     """Alpha of level flight, L + T sin(alpha) = m (mu/r^2 - V^2/r), by Newton (numpy).
 
-    The residual is nearly linear in alpha (C_L is, over the fits' range), so a few
-    safeguarded Newton steps from the lift-only estimate converge to 1e-9 rad; the slope is a
-    central difference of the same residual. The result is clamped to the alpha range (the
-    caller checks whether level flight is then reached).
+    The residual is nearly linear in alpha (C_L is, over the fits' range), so four
+    safeguarded Newton steps from the lift-only estimate converge to 1e-9 rad (checked in
+    the tests); the slope is a central difference of the same residual. The result is
+    clamped to the alpha range (the caller checks whether level flight is then reached).
     """
     aero = model.vehicle.aero
     r = model.earth_radius + h
@@ -81,14 +82,16 @@ def _level_alpha(model: AscentModel, energy: float, mass: float, h: np.ndarray,
     v = np.nan_to_num(v)
     need = np.nan_to_num(need)
 
-    def residual(alpha: np.ndarray) -> np.ndarray:
-        f = model.forces(v, r, alpha, eta_ab, eta_r, mode)
-        return f.lift + f.thrust * np.sin(alpha) - need
-
     fc = model.flight_condition(v, r)
+    thrust, _ = model.propulsion(fc, eta_ab, eta_r, mode)  # independent of alpha
+
+    def residual(alpha: np.ndarray) -> np.ndarray:
+        lift, _ = model.aerodynamic_forces(fc, alpha)
+        return lift + thrust * np.sin(alpha) - need
+
     qs = np.maximum(fc.dynamic_pressure * model.vehicle.reference_area, 1e-9)
-    alpha = np.clip(aero.alpha_from_lift_coefficient(fc.mach, need / qs), aero.alpha_min,
-                    aero.alpha_max)
+    # lift-only estimate to 1e-3 rad by 14 bisections, then Newton with the thrust term
+    alpha = invert_lift_coefficient(aero, fc.mach, need / qs, iterations=14)
     step = 1e-5
     for _ in range(iterations):
         f0 = residual(alpha)
@@ -152,6 +155,62 @@ def _candidates(n_modes: int) -> list[tuple[float, float, int]]:
     return out
 
 
+ROCKET_MARGIN = 1.2
+"""Eq. (22), case (I): the rocket is added only where the air-breather's effective Isp
+((T - D)/T) Isp_ab falls below Isp_r. Rocket settings are searched only where the best
+air-breathing solution's effective Isp is under ROCKET_MARGIN x Isp_r (or its Isp_ab under
+Isp_r, case II), so the comparison decides near the switch and Eq. (22) elsewhere."""
+
+
+def _rocket_may_pay(model: AscentModel, energy: float, mass: float, sc: SlowControl) -> bool:
+    r = model.earth_radius + sc.altitude
+    v = float(model.speed_from_energy(energy, r))
+    fc = model.flight_condition(v, r)
+    f = model.forces(v, r, sc.alpha, sc.eta_ab, 0.0, sc.mode)
+    isp_ab = float(model.vehicle.engine.specific_impulse(fc.mach, fc.altitude, sc.mode))
+    thrust = float(f.thrust)
+    effective = (thrust - float(f.drag)) / thrust * isp_ab if thrust > 0 else 0.0
+    isp_r = model.vehicle.rocket.specific_impulse
+    return isp_ab < isp_r or effective < ROCKET_MARGIN * isp_r
+
+
+def _best_on_grid(
+    model: AscentModel, constraints: Constraints, energy: float, mass: float,
+    grid: np.ndarray, bounds: tuple[float, float], eta_ab: float, eta_r: float, mode: int,
+) -> SlowControl | None:
+    """Best altitude for one throttle setting: local maxima of the grid, each zoomed twice."""
+    lo, hi = bounds
+    samples = len(grid)
+    j, alpha, ok = objective_grid(model, constraints, energy, mass, grid, eta_ab, eta_r, mode)
+    if not ok.any():
+        return None
+    jm = np.where(ok, j, -np.inf)
+    # local maxima of the feasible samples, ends included (a limit often binds there)
+    idx = [i for i in range(samples) if ok[i]
+           and (i == 0 or jm[i] >= jm[i - 1]) and (i == samples - 1 or jm[i] >= jm[i + 1])]
+    best: SlowControl | None = None
+    for i in idx:
+        a, b = grid[max(i - 1, 0)], grid[min(i + 1, samples - 1)]
+        h_best, j_best, al_best = grid[i], jm[i], alpha[i]
+        # two vectorized zooms around the bracket: 41 points each, to ~0.5 m
+        for _ in range(2):
+            fine = np.linspace(a, b, 41)
+            jf, af, okf = objective_grid(model, constraints, energy, mass, fine, eta_ab,
+                                         eta_r, mode)
+            if not okf.any():
+                break
+            jf = np.where(okf, jf, -np.inf)
+            k = int(np.argmax(jf))
+            if jf[k] >= j_best:
+                h_best, j_best, al_best = fine[k], jf[k], af[k]
+            width = (b - a) / 40.0
+            a, b = max(fine[k] - width, lo), min(fine[k] + width, hi)
+        if best is None or j_best > best.objective:
+            best = SlowControl(float(h_best), float(al_best), eta_ab, eta_r, mode,
+                               float(j_best), "")
+    return best
+
+
 def slow_control(
     model: AscentModel,
     constraints: Constraints,
@@ -192,33 +251,16 @@ def slow_control(
     settings = candidates if candidates is not None else _candidates(
         len(model.vehicle.engine.modes)
     )
+    # the air-breather alone first; rocket settings only where Eq. (22) may call for them
+    settings = sorted(settings, key=lambda c: (c[1], -c[0]))
     for eta_ab, eta_r, mode in settings:
-        j, alpha, ok = objective_grid(model, constraints, energy, mass, grid, eta_ab, eta_r, mode)
-        if not ok.any():
-            continue
-        jm = np.where(ok, j, -np.inf)
-        # local maxima of the feasible samples, ends included (a limit often binds there)
-        idx = [i for i in range(samples) if ok[i]
-               and (i == 0 or jm[i] >= jm[i - 1]) and (i == samples - 1 or jm[i] >= jm[i + 1])]
-        for i in idx:
-            a, b = grid[max(i - 1, 0)], grid[min(i + 1, samples - 1)]
-            h_best, j_best, al_best = grid[i], jm[i], alpha[i]
-            # two vectorized zooms around the bracket: 41 points each, to ~0.5 m
-            for _ in range(2):
-                fine = np.linspace(a, b, 41)
-                jf, af, okf = objective_grid(model, constraints, energy, mass, fine, eta_ab,
-                                             eta_r, mode)
-                if not okf.any():
-                    break
-                jf = np.where(okf, jf, -np.inf)
-                k = int(np.argmax(jf))
-                if jf[k] >= j_best:
-                    h_best, j_best, al_best = fine[k], jf[k], af[k]
-                width = (b - a) / 40.0
-                a, b = max(fine[k] - width, lo), min(fine[k] + width, hi)
-            if best is None or j_best > best.objective:
-                best = SlowControl(float(h_best), float(al_best), eta_ab, eta_r, mode,
-                                   float(j_best), "")
+        if candidates is None and eta_r > 0 and best is not None and best.eta_r == 0:
+            if not _rocket_may_pay(model, energy, mass, best):
+                continue
+        sc = _best_on_grid(model, constraints, energy, mass, grid, (lo, hi), eta_ab, eta_r,
+                           mode)
+        if sc is not None and (best is None or sc.objective > best.objective):
+            best = sc
     if best is None:
         raise ValueError(f"no feasible level flight at E = {energy:.6g} J/kg, m = {mass:.6g} kg")
     return _with_active(model, constraints, energy, mass, best)
