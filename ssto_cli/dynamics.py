@@ -114,13 +114,17 @@ class AscentModel:
         thrust, mdot = self.propulsion(fc, eta_ab, eta_r, mode)
         return Forces(lift, drag, thrust, mdot)
 
+    def lift_force(self, fc: FlightCondition, alpha: Any) -> Any:
+        """L = C_L q S_ref at a flight condition, N."""
+        return self.vehicle.aero.lift_coefficient(fc.mach, alpha) * (
+            fc.dynamic_pressure * self.vehicle.reference_area
+        )
+
     def aerodynamic_forces(self, fc: FlightCondition, alpha: Any) -> tuple[Any, Any]:
         """L = C_L q S_ref and D = C_D q S_ref at a flight condition, N."""
         v = self.vehicle
-        qs = fc.dynamic_pressure * v.reference_area
-        return v.aero.lift_coefficient(fc.mach, alpha) * qs, v.aero.drag_coefficient(
-            fc.mach, alpha
-        ) * qs
+        drag = v.aero.drag_coefficient(fc.mach, alpha) * (fc.dynamic_pressure * v.reference_area)
+        return self.lift_force(fc, alpha), drag
 
     def propulsion(self, fc: FlightCondition, eta_ab: Any, eta_r: Any, mode: int) -> tuple:
         """Thrust (Eq. 2a) and propellant mass flow (Eqs. 1d, 2b) at a flight condition.

@@ -71,7 +71,7 @@ def _level_alpha(model: AscentModel, energy: float, mass: float, h: np.ndarray,
 
     The residual is nearly linear in alpha (C_L is, over the fits' range), so four
     safeguarded Newton steps from the lift-only estimate converge to 1e-9 rad (checked in
-    the tests); the slope is a central difference of the same residual. The result is
+    the tests); the slope is a forward difference of the same residual. The result is
     clamped to the alpha range (the caller checks whether level flight is then reached).
     """
     aero = model.vehicle.aero
@@ -86,8 +86,7 @@ def _level_alpha(model: AscentModel, energy: float, mass: float, h: np.ndarray,
     thrust, _ = model.propulsion(fc, eta_ab, eta_r, mode)  # independent of alpha
 
     def residual(alpha: np.ndarray) -> np.ndarray:
-        lift, _ = model.aerodynamic_forces(fc, alpha)
-        return lift + thrust * np.sin(alpha) - need
+        return model.lift_force(fc, alpha) + thrust * np.sin(alpha) - need
 
     qs = np.maximum(fc.dynamic_pressure * model.vehicle.reference_area, 1e-9)
     # lift-only estimate to 1e-3 rad by 14 bisections, then Newton with the thrust term
@@ -95,7 +94,7 @@ def _level_alpha(model: AscentModel, energy: float, mass: float, h: np.ndarray,
     step = 1e-5
     for _ in range(iterations):
         f0 = residual(alpha)
-        slope = (residual(alpha + step) - residual(alpha - step)) / (2 * step)
+        slope = (residual(alpha + step) - f0) / step
         slope = np.where(np.abs(slope) > 1e-9, slope, 1e-9)
         alpha = np.clip(alpha - f0 / slope, aero.alpha_min, aero.alpha_max)
     return alpha
