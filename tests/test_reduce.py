@@ -94,3 +94,27 @@ def test_slow_manifold_table_reproduces_the_slow_control(first_order, paper_case
             assert (p.eta_ab, p.eta_r, p.mode) == (ref.eta_ab, ref.eta_r, ref.mode)
             r = paper_model.earth_radius + p.altitude
             assert p.lift == pytest.approx(float(paper_model.level_flight_lift(e, m, r)))
+
+
+def test_first_order_gamma_does_not_depend_on_the_difference_step(paper_case, paper_model):
+    """The finite-difference steps of Eq. (23a) are in the flat part of the error curve."""
+    import ssto_cli.reduce as red
+    from ssto_cli.slow import slow_control
+
+    model = paper_model
+    v = 12.0 * float(model.atmosphere.speed_of_sound(32e3))
+    e = float(model.specific_energy(v, model.earth_radius + 32e3))
+    m = 0.8 * paper_case.initial.mass
+    sc = slow_control(model, paper_case.constraints, e, m, (7e3, 108e3))
+    g1 = red.first_order_gamma(model, paper_case, e, m, sc)
+    old = (red.ENERGY_STEP_FD, red.MASS_STEP_FD)
+    try:
+        red.ENERGY_STEP_FD, red.MASS_STEP_FD = old[0] / 2, old[1] / 2
+        g_half = red.first_order_gamma(model, paper_case, e, m, sc)
+        red.ENERGY_STEP_FD, red.MASS_STEP_FD = old[0] * 2, old[1] * 2
+        g_double = red.first_order_gamma(model, paper_case, e, m, sc)
+    finally:
+        red.ENERGY_STEP_FD, red.MASS_STEP_FD = old
+    assert g1 > 0
+    assert g_half == pytest.approx(g1, rel=0.02)
+    assert g_double == pytest.approx(g1, rel=0.02)

@@ -72,7 +72,10 @@ def test_throttle_logic_of_eq_22(paper_case, paper_model):
     effective Isp, so at M 12 (effective Isp of the scramjet well above 450 s) it is off."""
     model = paper_model
     energy, mass = _state(model, 12.0, 32e3, 0.8 * paper_case.initial.mass)
-    sc = slow_control(model, paper_case.constraints, energy, mass, (10e3, 100e3))
+    # every setting compared by Eq. (21), none pruned: the logic has to come out of J
+    every = _candidates(len(model.vehicle.engine.modes))
+    sc = slow_control(model, paper_case.constraints, energy, mass, (10e3, 100e3),
+                      candidates=every)
     assert sc.eta_ab == 1.0 and sc.eta_r == 0.0
     r = model.earth_radius + sc.altitude
     v = float(model.speed_from_energy(energy, r))
@@ -84,6 +87,29 @@ def test_throttle_logic_of_eq_22(paper_case, paper_model):
     )
     effective = (float(f.thrust) - float(f.drag)) / float(f.thrust) * isp_ab
     assert effective > model.vehicle.rocket.specific_impulse
+    # and the pruned search (Eq. 22 applied away from the switch) gives the same control
+    pruned = slow_control(model, paper_case.constraints, energy, mass, (10e3, 100e3))
+    assert (pruned.eta_ab, pruned.eta_r, pruned.mode) == (sc.eta_ab, sc.eta_r, sc.mode)
+    assert pruned.altitude == pytest.approx(sc.altitude, abs=1.0)
+
+
+def test_rocket_is_lit_where_it_raises_the_effective_isp(paper_case, paper_model):
+    """Eq. (22), case (Ib): with a rocket of much higher Isp the comparison lights it."""
+    import dataclasses
+
+    from ssto_cli.dynamics import AscentModel
+    from ssto_cli.vehicle import Rocket
+
+    hot = dataclasses.replace(paper_case.vehicle, rocket=Rocket(2.0e5, 3000.0))
+    model = AscentModel(hot, paper_model.atmosphere)
+    energy, mass = _state(model, 12.0, 32e3, 0.8 * paper_case.initial.mass)
+    free = dataclasses.replace(
+        paper_case.constraints,
+        axial_load=dataclasses.replace(paper_case.constraints.axial_load, enabled=False),
+    )
+    sc = slow_control(model, free, energy, mass, (10e3, 100e3),
+                      candidates=_candidates(len(model.vehicle.engine.modes)))
+    assert sc.eta_r == 1.0 and sc.eta_ab == 1.0
     assert C.G0 > 0
 
 
