@@ -116,13 +116,14 @@ def reduced_trajectory(
     for k, e in enumerate(energies):
         try:
             sc = search(e, m)
+            # the perturbed searches of Eq. (23a) can fall off the end of the manifold too
+            gamma, _, r_m = (
+                first_order_terms(model, case, e, m, sc) if order == 1 else (0.0, 0.0, 0.0)
+            )
         except ValueError as exc:
             message = str(exc)
             break
         v, f, de_dt, mdot = _rates(model, e, m, sc)
-        gamma, _, r_m = (
-            first_order_terms(model, case, e, m, sc) if order == 1 else (0.0, 0.0, 0.0)
-        )
         r = re + sc.altitude
         fc = model.flight_condition(v, r)
         axial, normal = model.load_factors(f.thrust, f.lift, f.drag, sc.alpha, m)

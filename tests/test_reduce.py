@@ -118,3 +118,13 @@ def test_first_order_gamma_does_not_depend_on_the_difference_step(paper_case, pa
     assert g1 > 0
     assert g_half == pytest.approx(g1, rel=0.02)
     assert g_double == pytest.approx(g1, rel=0.02)
+
+
+def test_first_order_march_ends_cleanly_at_the_end_of_the_manifold(tmp_path):
+    """paper-q at first order: the derivative searches reach the manifold's end first."""
+    out = tmp_path / "q1.h5"
+    res = runner.invoke(app, ["reduce", str(ROOT / "configs" / "paper-q.yaml"), "--order", "1",
+                              "--steps", "40", "--out", str(out), "-q"])
+    assert res.exit_code == 0, res.output
+    result = read_result(out)
+    assert result.success and "slow manifold ends" in result.message
