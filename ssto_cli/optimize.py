@@ -140,6 +140,31 @@ def _diagnose_propellant(case: Case, meshes: list, options: ocp.SolverOptions) -
     return f"without the dry-mass floor the orbit is reached with {m_orbit:,.0f} kg"
 
 
+REDUCED_START_STEPS = 120
+"""Energy steps of the first-order slow trajectory used as one of the optimizer's starts."""
+
+
+def _starting_guesses(case: Case, model: AscentModel, ap: ascent.AscentProblem):
+    """The optimizer's starts: three terminal-climb guesses, then the slow trajectory.
+
+    The slow trajectory (first order, ``REDUCED_START_STEPS`` energy steps, plus a straight
+    climb) is the best start on two of the paper's three cases; on the third a terminal-climb
+    guess is. It is skipped if the march does not reach the final Mach number.
+    """
+    for climb, rocket in ascent.TERMINAL_GUESSES:
+        label = f"climb {climb:g} deg" + (", rocket" if rocket else "")
+        yield label, ascent.initial_guess(ap, climb_deg=climb, rocket=rocket)
+    from ssto_cli.reduce import reduced_trajectory
+
+    rt = reduced_trajectory(case, model, order=1, steps=REDUCED_START_STEPS)
+    if rt.success:
+        a = rt.arrays
+        yield "slow trajectory", ascent.guess_with_climb(
+            ap, a["time"], a["velocity"], a["flight_path_angle"], a["altitude"], a["mass"],
+            a["alpha"], a["mode"],
+        )
+
+
 def initial_meshes(case: Case, n_phases: int) -> list[np.ndarray]:
     """First meshes: ``numerics.mesh_nodes`` nodes shared among the phases."""
     segments = max(case.numerics.mesh_nodes - n_phases, 2 * n_phases)
@@ -200,18 +225,14 @@ def run_optimize(
     )
     starts: list[dict[str, float]] = []
     if warm is None and guesses is None:
-        # several terminal-climb guesses on the first mesh; refine the best
+        # several starts on the first mesh (terminal-climb guesses, the slow trajectory);
+        # refine the best
         best = None
-        for climb, rocket in ascent.TERMINAL_GUESSES:
-            trial = solve(
-                ascent.initial_guess(ap, climb_deg=climb, rocket=rocket),
-                meshes=meshes,
-                max_refinements=0,
-            )
+        for label, guess in _starting_guesses(case, model, ap):
+            trial = solve(guess, meshes=meshes, max_refinements=0)
             starts.append(
                 {
-                    "climb_deg": climb,
-                    "rocket": float(rocket),
+                    "start": label,
                     "objective": trial.objective,
                     "ipopt_success": float(trial.status == "Solve_Succeeded"),
                     "iterations": float(trial.iterations),
