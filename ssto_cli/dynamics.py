@@ -28,6 +28,7 @@ import numpy as np
 
 from ssto_cli import constants, xp
 from ssto_cli.vehicle import Vehicle
+from ssto_cli.vehicle.propulsion import propellant_mass_flow, total_thrust
 
 __all__ = ["AscentModel", "Forces", "FlightCondition", "StateRates"]
 
@@ -133,13 +134,14 @@ class AscentModel:
         so callers that vary alpha at a fixed state evaluate the engine once.
         """
         v = self.vehicle
-        t_ab = eta_ab * v.engine.max_thrust(fc.mach, fc.altitude, mode)
-        t_r = eta_r * v.rocket.max_thrust
+        t_max_ab = v.engine.max_thrust(fc.mach, fc.altitude, mode)
         isp_ab = v.engine.specific_impulse(fc.mach, fc.altitude, mode)
-        # Eq. (2b) is the thrust-weighted harmonic mean of the two Isp; written as the sum of
-        # the two propellant flows it has no 0/0 at zero throttle.
-        mdot = t_ab / (self.g0 * isp_ab) + t_r / (self.g0 * v.rocket.specific_impulse)
-        return t_ab + t_r, mdot
+        r = v.rocket
+        thrust = total_thrust(eta_ab, t_max_ab, eta_r, r.max_thrust)
+        mdot = propellant_mass_flow(
+            eta_ab, t_max_ab, isp_ab, eta_r, r.max_thrust, r.specific_impulse, self.g0
+        )
+        return thrust, mdot
 
     # --- Eq. (1) ----------------------------------------------------------------------------
     def rates(
