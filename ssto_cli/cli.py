@@ -537,6 +537,72 @@ def reduce(
                 f"Reduced-order trajectory: {c.name}", quiet)
 
 
+# --- compare and sweep ----------------------------------------------------------------------
+@app.command()
+def compare(
+    result_files: Annotated[list[Path], typer.Argument(
+        metavar="RESULT.h5...", show_default=False,
+        help="Result files of optimize, reduce or guide runs; the first is the reference.")],
+    plot: Annotated[Path | None, typer.Option(
+        "--plot", metavar="DIR",
+        help="Also write the paper's comparison figures (Figs. 2-6) as PNGs here.")] = None,
+    as_json: Annotated[bool, typer.Option(
+        "--json", help="Print one JSON object {\"rows\": [...]} (SI values) and nothing else."
+    )] = False,
+    as_csv: Annotated[bool, typer.Option("--csv", help="Print the rows as CSV.")] = False,
+) -> None:
+    """Compare results side by side: fuel, mass in orbit, time to M 21, limits and overshoots.
+
+    Fuel to the final Mach number in kg and lbf with its difference from the first result,
+    mass in orbit (optimize), time to the final Mach number, and for q, axial and normal load
+    and heating the largest value, the limit, the overshoot and the time on the limit (within
+    1 % of it), all up to the final Mach number. A result with another vehicle or final Mach
+    number than the first is named on stderr and flagged, with no fuel difference.
+
+    Example: ssto compare runs/qaQ.h5 runs/reduce1.h5 --plot runs/figures
+    """
+    if as_json and as_csv:
+        fail("--json and --csv: give one of them")
+    from ssto_cli.compare import compare_rows, comparison_table, rows_csv
+    from ssto_cli.io.results import ResultFileError, read_result
+
+    loaded = []
+    for path in result_files:
+        try:
+            loaded.append((path, read_result(path)))
+        except ResultFileError as exc:
+            fail(str(exc))
+    runs = compare_rows(loaded)
+    for run in runs:
+        if not run.row["comparable"]:
+            typer.echo(f"ssto: warning: {run.path}: not comparable with {runs[0].path}: "
+                       f"{run.row['incomparable_reason']}", err=True)
+    figures: dict[str, object] = {}
+    plot_dir = _plot_dir(plot)
+    if plot_dir is not None:
+        from ssto_cli.report.figures import comparison_figures
+
+        written, skipped = comparison_figures(plot_dir, runs)
+        for path in written.values():
+            info(f"wrote {path}")
+        for stem, reason in skipped.items():
+            info(f"skipped {stem}: {reason}")
+        figures = {"written": {k: str(v) for k, v in written.items()}, "skipped": skipped}
+    rows = [run.row for run in runs]
+    if as_json:
+        from ssto_cli.io.results import _json_value
+
+        doc: dict[str, object] = {"rows": [{k: _json_value(v) for k, v in r.items()}
+                                           for r in rows]}
+        if figures:
+            doc["figures"] = figures
+        typer.echo(json.dumps(doc, allow_nan=False))
+    elif as_csv:
+        typer.echo(rows_csv(rows), nl=False)
+    else:
+        _stdout_console().print(comparison_table(runs))
+
+
 def main() -> None:
     """Run the ``ssto`` command (the console-script entry point).
 

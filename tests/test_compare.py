@@ -1,0 +1,207 @@
+"""ssto compare: key figures of results with known differences, comparability, output forms."""
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from ssto_cli.cli import app
+from ssto_cli.compare import compare_rows, constraint_figures, time_to_mach
+from ssto_cli.constants import BTU_FT2_S, G0, LBF, PSF
+from ssto_cli.io.results import (
+    CaseRecord,
+    Result,
+    Scalar,
+    Series,
+    trajectory_key_figures,
+    write_result,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+QUICK = ROOT / "configs" / "small" / "quick.yaml"
+Q_LIMIT = 2000.0 * PSF
+HEAT_LIMIT = 400.0 * BTU_FT2_S
+
+runner = CliRunner()
+
+
+def case_record(text: str | None = None, path: Path = QUICK) -> CaseRecord:
+    text = QUICK.read_text() if text is None else text
+    return CaseRecord(name="quick", sha256="0" * 64, yaml=text, path=str(path))
+
+
+def ascent(fuel_scale: float = 1.0, kind: str = "optimize", record: CaseRecord | None = None,
+           mass_in_orbit: float | None = 55_000.0) -> Result:
+    """Mach 3 -> 25 over 1100 s (1 s steps), M 21 at t = 900 s; known limits and overshoots.
+
+    - fuel: 60 t x fuel_scale burned linearly in Mach from M 3 to M 21;
+    - q at its limit for t <= 100 s, then half of it; one sample at 1.02 x the limit (t = 50 s);
+    - axial load 0.995 g (inside the 1 % band) for 200 <= t <= 400 s, 0.985 g elsewhere;
+    - heating at its limit for 700 <= t <= 900 s, and 1.5 x the limit after M 21 (not counted).
+    """
+    t = np.arange(0.0, 1101.0)
+    mach = np.where(t <= 900.0, 3.0 + 18.0 * t / 900.0, 21.0 + 4.0 * (t - 900.0) / 200.0)
+    fuel = 60_000.0 * fuel_scale
+    mass = 127_000.0 - fuel * np.clip((mach - 3.0) / 18.0, 0.0, None)
+    q = np.where(t <= 100.0, Q_LIMIT, 0.5 * Q_LIMIT)
+    q[50] = 1.02 * Q_LIMIT
+    axial = np.where((t >= 200.0) & (t <= 400.0), 0.995, 0.985)
+    heating = np.where((t >= 700.0) & (t <= 900.0), HEAT_LIMIT, 0.3 * HEAT_LIMIT)
+    heating[t > 900.0] = 1.5 * HEAT_LIMIT
+    arrays = {
+        "time": Series(t, "s"), "mach": Series(mach, "1"), "mass": Series(mass, "kg"),
+        "velocity": Series(300.0 * mach, "m/s"), "altitude": Series(13_000.0 + 2_000.0 * mach, "m"),
+        "dynamic_pressure": Series(q, "Pa"), "axial_load": Series(axial, "g0"),
+        "normal_load": Series(0.5 * np.ones_like(t), "g0"), "heating": Series(heating, "W/m**2"),
+    }
+    summary = dict(trajectory_key_figures(arrays, 21.0))
+    if mass_in_orbit is not None:
+        summary["mass_in_orbit_kg"] = Scalar(mass_in_orbit, "kg")
+    return Result(kind, True, "synthetic", arrays, summary, record or case_record())
+
+
+def test_time_to_mach_interpolates_the_first_crossing():
+    a = {k: s.values for k, s in ascent().arrays.items()}
+    assert time_to_mach(a, 21.0) == pytest.approx(900.0)
+    assert time_to_mach(a, 12.0) == pytest.approx(450.0)
+    assert math.isnan(time_to_mach(a, 30.0))
+
+
+def test_constraint_figures_known_peaks_overshoots_and_time_on():
+    a = {k: s.values for k, s in ascent().arrays.items()}
+    limits = {"dynamic_pressure": Q_LIMIT, "axial_load": 1.0, "normal_load": None,
+              "heating": HEAT_LIMIT}
+    f = constraint_figures(a, limits, 21.0)
+    assert f["max_dynamic_pressure"] == pytest.approx(1.02 * Q_LIMIT)
+    assert f["dynamic_pressure_overshoot"] == pytest.approx(0.02)
+    # on from 0 to 100 s: within one 1-s sample step (the trapezoid adds half a step)
+    assert f["dynamic_pressure_time_on_s"] == pytest.approx(100.0, abs=1.0)
+    # 0.995 g is inside the 1 % band, 0.985 g outside
+    assert f["axial_load_time_on_s"] == pytest.approx(200.0, abs=1.0)
+    assert f["axial_load_overshoot"] == 0.0
+    # heating: 1.5 x the limit after M 21 does not count; on 700-900 s
+    assert f["max_heating"] == pytest.approx(HEAT_LIMIT)
+    assert f["heating_overshoot"] == pytest.approx(0.0, abs=1e-12)
+    assert f["heating_time_on_s"] == pytest.approx(200.0, abs=1.0)
+    # a disabled limit: peak only
+    assert f["max_normal_load"] == pytest.approx(0.5)
+    assert f["normal_load_limit"] is None and f["normal_load_time_on_s"] is None
+    # a wider band takes in the 0.985 g samples too
+    wide = constraint_figures(a, limits, 21.0, band=0.02)
+    assert wide["axial_load_time_on_s"] == pytest.approx(900.0, abs=1.0)
+
+
+def test_rows_fuel_difference_and_units(tmp_path):
+    runs = compare_rows([(tmp_path / "a.h5", ascent()),
+                         (tmp_path / "b.h5", ascent(1.02, kind="reduce", mass_in_orbit=None))])
+    first, second = (r.row for r in runs)
+    assert first["fuel_to_mach21_kg"] == pytest.approx(60_000.0)
+    assert first["fuel_to_mach21_lbf"] == pytest.approx(60_000.0 * G0 / LBF)
+    assert first["fuel_difference_pct"] == pytest.approx(0.0)
+    assert second["fuel_difference_pct"] == pytest.approx(2.0)
+    assert second["mass_in_orbit_kg"] is None and first["mass_in_orbit_kg"] == 55_000.0
+    assert first["dynamic_pressure_limit"] == pytest.approx(Q_LIMIT)
+    assert first["axial_load_limit"] == pytest.approx(1.0)
+    assert first["comparable"] and second["comparable"]
+
+
+def test_different_final_mach_or_vehicle_is_not_comparable(tmp_path):
+    other_mach = QUICK.read_text().replace("final_mach: 21", "final_mach: 20")
+    heavier = tmp_path / "heavier.yaml"
+    vehicle = (ROOT / "configs" / "vehicles" / "winged-cone.yaml").read_text()
+    heavier.write_text(vehicle.replace('dry_weight: "100000 lbf"', 'dry_weight: "110000 lbf"'))
+    other_vehicle = QUICK.read_text().replace("file: ../vehicles/winged-cone.yaml",
+                                              f"file: {heavier}")
+    assert other_vehicle != QUICK.read_text() and vehicle != heavier.read_text()
+    # the same vehicle copied elsewhere is the same vehicle
+    same = tmp_path / "copy.yaml"
+    same.write_text(vehicle)
+    copied = QUICK.read_text().replace("file: ../vehicles/winged-cone.yaml", f"file: {same}")
+    runs = compare_rows([
+        (tmp_path / "a.h5", ascent()),
+        (tmp_path / "b.h5", ascent(1.01, record=case_record(other_mach))),
+        (tmp_path / "c.h5", ascent(1.01, record=case_record(other_vehicle, tmp_path / "c.yaml"))),
+        (tmp_path / "d.h5", ascent(1.01, record=case_record(copied, tmp_path / "d.yaml"))),
+    ])
+    rows = [r.row for r in runs]
+    assert not rows[1]["comparable"] and "final Mach number (20" in rows[1]["incomparable_reason"]
+    assert rows[1]["fuel_difference_pct"] is None
+    assert not rows[2]["comparable"] and "different vehicle" in rows[2]["incomparable_reason"]
+    assert rows[3]["comparable"] and rows[3]["fuel_difference_pct"] == pytest.approx(1.0)
+
+
+def write_pair(tmp_path):
+    a, b = tmp_path / "a.h5", tmp_path / "b.h5"
+    write_result(a, ascent())
+    write_result(b, ascent(0.99, kind="reduce", mass_in_orbit=None))
+    return a, b
+
+
+def test_cli_json_is_one_object_with_rows(tmp_path):
+    a, b = write_pair(tmp_path)
+    res = runner.invoke(app, ["compare", str(a), str(b), "--json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    assert list(doc) == ["rows"]
+    assert [r["kind"] for r in doc["rows"]] == ["optimize", "reduce"]
+    assert doc["rows"][1]["fuel_difference_pct"] == pytest.approx(-1.0)
+    assert doc["rows"][1]["mass_in_orbit_kg"] is None
+
+
+def test_cli_csv_and_table(tmp_path):
+    a, b = write_pair(tmp_path)
+    res = runner.invoke(app, ["compare", str(a), str(b), "--csv"])
+    assert res.exit_code == 0
+    rows = list(csv.DictReader(io.StringIO(res.stdout)))
+    assert len(rows) == 2 and float(rows[1]["fuel_difference_pct"]) == pytest.approx(-1.0)
+    table = runner.invoke(app, ["compare", str(a), str(b)])
+    assert table.exit_code == 0
+    assert "fuel difference (%)" in table.stdout and "-1.00" in table.stdout
+    assert "time on q (s)" in table.stdout
+    assert runner.invoke(app, ["compare", str(a), "--json", "--csv"]).exit_code == 2
+    missing = runner.invoke(app, ["compare", str(a), str(tmp_path / "none.h5")])
+    assert missing.exit_code == 2 and "none.h5" in missing.stderr
+
+
+def test_cli_warns_of_an_incomparable_result(tmp_path):
+    a = tmp_path / "a.h5"
+    b = tmp_path / "b.h5"
+    write_result(a, ascent())
+    text = QUICK.read_text().replace("final_mach: 21", "final_mach: 20")
+    write_result(b, ascent(record=case_record(text)))
+    res = runner.invoke(app, ["compare", str(a), str(b), "--json"])
+    assert res.exit_code == 0
+    assert "b.h5: not comparable" in res.stderr
+    assert json.loads(res.stdout)["rows"][1]["comparable"] is False
+
+
+def test_cli_plots_what_the_results_support(tmp_path):
+    a, b = write_pair(tmp_path)
+    figs = tmp_path / "figs"
+    res = runner.invoke(app, ["compare", str(a), str(b), "--plot", str(figs), "--json"])
+    assert res.exit_code == 0, res.output
+    written = sorted(p.name for p in figs.glob("*.png"))
+    assert written == ["fig2_altitude_velocity.png", "fig3_reduced_full.png",
+                       "fig6_constraints.png"]
+    doc = json.loads(res.stdout)
+    assert set(doc["figures"]["skipped"]) == {"fig4_dynamic_pressure", "fig5_slow_manifold"}
+    assert "skipped fig5_slow_manifold" in res.stderr
+    # a guided flight with slow-manifold series adds Figs. 4 and 5; no optimize, no Fig. 3
+    g = ascent(kind="guide", mass_in_orbit=None)
+    alt = g.arrays["altitude"].values
+    g.arrays["slow_altitude"] = Series(alt + 100.0, "m")
+    g.arrays["slow_flight_path_angle"] = Series(0.01 * np.ones_like(alt), "rad")
+    g.arrays["flight_path_angle"] = Series(0.011 * np.ones_like(alt), "rad")
+    write_result(tmp_path / "g.h5", g)
+    figs2 = tmp_path / "figs2"
+    res = runner.invoke(app, ["compare", str(tmp_path / "g.h5"), "--plot", str(figs2)])
+    assert res.exit_code == 0, res.output
+    assert sorted(p.name for p in figs2.glob("*.png")) == [
+        "fig2_altitude_velocity.png", "fig4_dynamic_pressure.png", "fig5_slow_manifold.png",
+        "fig6_constraints.png"]
+    assert "skipped fig3_reduced_full: needs a reduce and an optimize result" in res.stderr
