@@ -215,6 +215,21 @@ class GuidanceGains:
         Guidance updates per second, Hz (the paper gives none; errata item 13).
     manifold_order
         Order of the slow-manifold approximation: 0 (gamma_s = 0) or 1 (Eq. 23a).
+    law
+        ``composite``: slow control plus fast controller (Eq. 20); ``tracker``: the constraint
+        tracker (the active limit of the slow solution picks its controller, full thrust).
+    output
+        Distinguished output of the composite law's fast controller: one of ``altitude``,
+        ``dynamic_pressure``, ``heating``, ``axial_load`` (level axial load, Eq. 32), or
+        ``active`` (the controller of the slow solution's active limit; altitude where none).
+    update
+        ``sample-and-hold``: the law is evaluated at each update and the angle of attack held;
+        ``continuous``: the fast law is evaluated continuously (the controller choice and the
+        engine mode still change only at updates).
+    saturation_timeout
+        A flight whose angle-of-attack command stays saturated longer than this fails, s.
+    switch_dwell
+        A new controller is taken only after the slow solution has asked for it this long, s.
     """
 
     altitude: ControllerGains
@@ -223,6 +238,11 @@ class GuidanceGains:
     axial_load: ControllerGains
     update_rate: float
     manifold_order: Literal[0, 1]
+    law: Literal["composite", "tracker"] = "composite"
+    output: str = "active"
+    update: Literal["sample-and-hold", "continuous"] = "sample-and-hold"
+    saturation_timeout: float = 10.0
+    switch_dwell: float = 1.0
 
     @property
     def update_period(self) -> float:

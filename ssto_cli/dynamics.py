@@ -213,31 +213,35 @@ class AscentModel:
 
     def level_axial_load(
         self, energy: Any, mass: Any, radius: Any, eta_ab: Any = 1.0, eta_r: Any = 0.0,
-        mode: int | None = None,
+        mode: int | None = None, iterations: int = 60,
     ) -> np.ndarray:
-        """Level axial load factor a_L = (T_max - D_level)/(m g0), Eq. (32) (numpy).
+        """Level axial load factor a_L = (T - D cos(alpha_L) + L sin(alpha_L))/(m g0), Eq. (32).
 
-        D_level is the drag at the level-flight lift L_o of Eq. (10b) at the same (E, m, r):
-        the angle of attack comes from inverting C_L(M, alpha) = L_o/(q S). ``mode=None``
-        takes the engine's preferred mode at each point. The thrust-axis component of lift
-        and drag at that alpha is included as in Eq. (6a).
+        numpy only. alpha_L is the angle of attack of level flight at (E, m, r): the normal
+        force L(alpha) + T sin(alpha) equals L_o = m (mu/r^2 - V^2/r) of Eq. (10b), the same
+        condition as the slow control's. It is found by bisection on the aerodynamic range
+        (the normal force rises with alpha); outside the range the nearer bound is used.
+        ``mode=None`` takes the engine's preferred mode at each point. The load is Eq. (6a)
+        at that alpha, with the thrust-axis components of lift and drag.
         """
         speed = self.speed_from_energy(energy, radius)
         fc = self.flight_condition(speed, radius)
         if mode is None:
             mode = self.vehicle.engine.preferred_mode(fc.mach, fc.altitude)
-        lift_needed = self.level_flight_lift(energy, mass, radius)
-        cl = lift_needed / (fc.dynamic_pressure * self.vehicle.reference_area)
-        alpha = self.vehicle.aero.alpha_from_lift_coefficient(fc.mach, cl)
-        modes = np.broadcast_to(np.asarray(mode), np.shape(speed))
-        thrust = np.zeros(np.broadcast(speed, modes).shape)
-        drag = np.zeros_like(thrust)
-        lift = np.zeros_like(thrust)
+        shape = np.broadcast(speed, np.asarray(mode), np.asarray(mass)).shape
+        modes = np.broadcast_to(np.asarray(mode), shape)
+        thrust = np.zeros(shape)
         for k in range(len(self.vehicle.engine.modes)):
-            f = self.forces(speed, radius, alpha, eta_ab, eta_r, k)
-            sel = modes == k
-            thrust = np.where(sel, f.thrust, thrust)
-            drag = np.where(sel, f.drag, drag)
-            lift = np.where(sel, f.lift, lift)
+            t_k, _ = self.propulsion(fc, eta_ab, eta_r, k)
+            thrust = np.where(modes == k, t_k, thrust)
+        need = np.broadcast_to(self.level_flight_lift(energy, mass, radius), shape)
+        aero = self.vehicle.aero
+        lo, hi = np.full(shape, aero.alpha_min), np.full(shape, aero.alpha_max)
+        for _ in range(iterations):
+            mid = 0.5 * (lo + hi)
+            above = self.lift_force(fc, mid) + thrust * np.sin(mid) > need
+            hi, lo = np.where(above, mid, hi), np.where(above, lo, mid)
+        alpha = 0.5 * (lo + hi)
+        lift, drag = self.aerodynamic_forces(fc, alpha)
         axial, _ = self.load_factors(thrust, lift, drag, alpha, mass)
         return axial

@@ -279,6 +279,7 @@ LoadFactor = Annotated[
 Angle = Annotated[float, BeforeValidator(_quantity("angle"))]
 AngularRate = Annotated[float, BeforeValidator(_angular_rate)]
 Frequency = Annotated[float, BeforeValidator(_frequency)]
+PositiveDuration = Annotated[float, BeforeValidator(_quantity("time", positive=True))]
 def _not_bool(value: Any) -> Any:
     # YAML reads yes/no/true/false as booleans; pydantic would take them for 1 and 0.
     if isinstance(value, bool):
@@ -468,6 +469,11 @@ class GuidanceConfig(_Section):
     axial_load: ControllerGainsConfig = Field(default_factory=ControllerGainsConfig)
     update_rate: Frequency = 10.0
     manifold_order: Literal[0, 1] = 1
+    law: Literal["composite", "tracker"] = "composite"
+    output: Literal["active", "altitude", "dynamic_pressure", "heating", "axial_load"] = "active"
+    update: Literal["sample-and-hold", "continuous"] = "sample-and-hold"
+    saturation_timeout: PositiveDuration = 10.0
+    switch_dwell: PositiveDuration = 1.0
 
     @field_validator("update_rate")
     @classmethod
@@ -700,6 +706,11 @@ class CaseConfig(_Section):
                 axial_load=gains(g.axial_load),
                 update_rate=g.update_rate,
                 manifold_order=g.manifold_order,
+                law=g.law,
+                output=g.output,
+                update=g.update,
+                saturation_timeout=g.saturation_timeout,
+                switch_dwell=g.switch_dwell,
             ),
             numerics=domain.Numerics(
                 mesh_nodes=n.mesh_nodes,

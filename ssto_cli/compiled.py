@@ -1,0 +1,67 @@
+"""CasADi functions evaluated from Python at microsecond cost.
+
+The guidance loop evaluates the equations of motion and the fast controllers tens of thousands
+of times per flight, one state at a time. Calling the numpy model costs about 140 us per state
+(each spline look-up pays numpy's per-call overhead); calling a ``casadi.Function`` the usual
+way costs 30-40 us (argument conversion). CasADi's buffer interface (``Function.buffer()``,
+CasADi >= 3.6) binds numpy arrays to the function's inputs and outputs once, after which an
+evaluation is a C call of about 3 us for the full Eq. (1) right-hand side (measured in
+``benchmarks/guide_bench.py``).
+
+The expressions are built from the same model code as the optimizer's (``ssto_cli.dynamics``
+with CasADi symbols), so the simulated vehicle is the optimized one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["Compiled"]
+
+
+class Compiled:
+    """A ``casadi.Function`` with dense vector inputs and outputs, called through buffers.
+
+    Parameters
+    ----------
+    function
+        The function; every input and output is a dense column (or scalar).
+
+    Notes
+    -----
+    Not re-entrant: the input and output arrays are shared, so one instance must not be
+    called from two threads at once. Each call returns fresh copies of the outputs.
+    """
+
+    def __init__(self, function: ca.Function) -> None:
+        self.function = function
+        self._in = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
+        self._out = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        self._buffer, self._trigger = function.buffer()
+        for i, a in enumerate(self._in):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, a in enumerate(self._out):
+            self._buffer.set_res(i, memoryview(a))
+
+    @classmethod
+    def from_expressions(cls, name: str, inputs: Sequence[ca.SX], outputs: Sequence[ca.SX]
+                         ) -> Compiled:
+        """Build from SX symbols and expressions."""
+        return cls(ca.Function(name, list(inputs), list(outputs)))
+
+    def __call__(self, *args: float | Sequence[float] | np.ndarray) -> list[np.ndarray]:
+        """Evaluate; returns one 1-D array per output."""
+        for buf, value in zip(self._in, args, strict=True):
+            buf[:] = value
+        self._trigger()
+        return [o.copy() for o in self._out]
+
+    def first(self, *args: float | Sequence[float] | np.ndarray) -> np.ndarray:
+        """Evaluate and return the first output only (a fresh 1-D array)."""
+        for buf, value in zip(self._in, args, strict=True):
+            buf[:] = value
+        self._trigger()
+        return self._out[0].copy()

@@ -1,0 +1,293 @@
+"""Feedback-linearized fast controllers on the fast manifolds (paper Eqs. 24-32).
+
+On a fast manifold the slow variables (E, m) are frozen and the fast state is
+eta = (dr, dgamma) = (r - r_s, gamma - gamma_s) about the slow-manifold point
+(r_s, gamma_s, V_s, L_s). With V = V(E, r) = sqrt(2 (E + mu/r)) the fast dynamics are
+control-linear in the lift L (Eqs. 24-25):
+
+    dr'     = V sin(gamma) - V_s sin(gamma_s)
+    dgamma' = L/(m V) - (mu/r^2 - V^2/r) cos(gamma)/V
+              - L_s/(m V_s) + (mu/r_s^2 - V_s^2/r_s) cos(gamma_s)/V_s.
+
+Any output y = h(r) strictly monotonic in altitude has relative degree 2. Differentiating
+twice (Eq. 26) and solving y'' = nu for L gives the linearizing feedback, Eq. (27) as
+reconstructed in the errata (item 7):
+
+    L = m / cos(gamma) * [ (mu/r^2 - V^2/r) cos(gamma)^2 + mu/(V r^2) dr' sin(gamma)
+                           + (L_s/m)(V/V_s) cos(gamma)
+                           - (mu/r_s^2 - V_s^2/r_s)(V/V_s) cos(gamma_s) cos(gamma)
+                           - (h2/h1) dr'^2 + nu/h1 ]
+
+with h1 = dh/dr, h2 = d^2h/dr^2 at frozen (E, m). The PD law k_P (1 + k_D s) on the output
+error, nu = k_P (y_ref - y) - k_P k_D h1 dr', makes e = y - y_ref obey
+e'' + k_P k_D e' + k_P e = 0 exactly on the fast manifold, with omega_n^2 = k_P and
+2 zeta omega_n = k_P k_D. For h = r this is Eq. (28).
+
+The distinguished outputs, each with h1 and h2 from the smooth models the simulation flies:
+
+* altitude, h = r - R_E: h1 = 1, h2 = 0 (Eq. 28);
+* dynamic pressure, h = rho(r)(E + mu/r): h1, h2 of Eq. (30), with beta and d beta/dr from the
+  same smooth ln(rho) spline as the density;
+* heating, h = 2 sqrt(2) K sqrt(rho(r)) (E + mu/r)^(3/2) (Eq. 31): h1 and h2 derived by hand
+  in ``docs/models.md`` (section 9);
+* level axial load a_L(r) = (T - D_level cos(alpha_L) + L sin(alpha_L))/(m g0) (Eq. 32, with
+  the thrust-axis components of Eq. 6a), where alpha_L solves the level-flight condition
+  L(alpha) + T sin(alpha) = m (mu/r^2 - V^2/r): h1 and h2 by automatic differentiation (CasADi)
+  of the explicit expressions and the implicit-function theorem for alpha_L(r).
+
+The "lift" of this module is the force normal to the flight path, L + T sin(alpha) on the
+vehicle with thrust along the body axis (the paper aligns thrust with velocity, so it is L
+there); :class:`LiftInverter` turns it into an angle of attack.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from typing import NamedTuple
+
+import casadi as ca
+
+from ssto_cli.case import ControllerGains
+from ssto_cli.compiled import Compiled
+from ssto_cli.dynamics import AscentModel
+
+__all__ = [
+    "OUTPUTS",
+    "FastController",
+    "LiftInverter",
+    "OutputDerivatives",
+    "OutputModels",
+    "SlowReference",
+    "frozen_fast_rates",
+    "linearizing_lift",
+    "pd_input",
+]
+
+OUTPUTS = ("altitude", "dynamic_pressure", "heating", "axial_load")
+"""Names of the distinguished outputs (``axial_load`` is the level axial load of Eq. 32)."""
+
+
+class SlowReference(NamedTuple):
+    """The slow-manifold point a fast controller regulates to, at the current (E, m)."""
+
+    radius: float
+    """r_s, m."""
+    flight_path_angle: float
+    """gamma_s, rad."""
+    velocity: float
+    """V_s = V(E, r_s), m/s."""
+    lift: float
+    """L_s, the slow normal force (Eq. 10b at zeroth order), N."""
+
+
+class OutputDerivatives(NamedTuple):
+    """A distinguished output and its altitude derivatives at frozen (E, m)."""
+
+    value: float
+    """y = h(r)."""
+    h1: float
+    """dh/dr."""
+    h2: float
+    """d^2h/dr^2."""
+
+
+def linearizing_lift(model: AscentModel, speed: float, gamma: float, radius: float, mass: float,
+                     ref: SlowReference, h1: float, h2: float, nu: float) -> float:
+    """Normal force that makes y'' = nu on the fast manifold, Eq. (27), N."""
+    mu = model.mu
+    v, r = speed, radius
+    cg, sg = math.cos(gamma), math.sin(gamma)
+    dr = v * sg - ref.velocity * math.sin(ref.flight_path_angle)
+    g_net = mu / r**2 - v**2 / r
+    g_net_s = mu / ref.radius**2 - ref.velocity**2 / ref.radius
+    ratio = v / ref.velocity
+    bracket = (
+        g_net * cg**2
+        + mu / (v * r**2) * dr * sg
+        + ref.lift / mass * ratio * cg
+        - g_net_s * ratio * math.cos(ref.flight_path_angle) * cg
+        - (h2 / h1) * dr**2
+        + nu / h1
+    )
+    return mass / cg * bracket
+
+
+def pd_input(gains: ControllerGains, y: float, y_ref: float, h1: float, dr: float) -> float:
+    """New input nu = k_P (y_ref - y) - k_P k_D y' with y' = h1 dr' (errata item 7)."""
+    return gains.k_p * (y_ref - y) - gains.k_p * gains.k_d * h1 * dr
+
+
+def frozen_fast_rates(model: AscentModel, energy: float, mass: float, ref: SlowReference,
+                      radius: float, gamma: float, lift: float) -> tuple[float, float]:
+    """(dr', dgamma') of the fast subsystem at frozen (E, m), Eqs. (24)-(25)."""
+    mu = model.mu
+    v = math.sqrt(2.0 * (energy + mu / radius))
+    vs, gs, rs = ref.velocity, ref.flight_path_angle, ref.radius
+    dr = v * math.sin(gamma) - vs * math.sin(gs)
+    dg = (lift / (mass * v) - (mu / radius**2 - v**2 / radius) * math.cos(gamma) / v
+          - ref.lift / (mass * vs) + (mu / rs**2 - vs**2 / rs) * math.cos(gs) / vs)
+    return dr, dg
+
+
+class OutputModels:
+    """h, h1, h2 of the four distinguished outputs, compiled from the flown model.
+
+    Parameters
+    ----------
+    model
+        The equations of motion; its atmosphere and vehicle give the outputs.
+    """
+
+    def __init__(self, model: AscentModel) -> None:
+        self.model = model
+        self._axial: dict[int, Compiled] = {}
+
+    @cached_property
+    def _atmosphere_outputs(self) -> Compiled:
+        """(q, q1, q2, Q, Q1, Q2) at (r, E) from Eqs. (29)-(31)."""
+        m = self.model
+        r, e = ca.SX.sym("r"), ca.SX.sym("E")
+        z = r - m.earth_radius
+        rho = m.atmosphere.density(z)
+        beta = m.atmosphere.inverse_scale_height(z)
+        dbeta = m.atmosphere.d_inverse_scale_height(z)
+        mu = m.mu
+        w = e + mu / r  # V^2 / 2
+        q = rho * w
+        q1 = -(q * beta + mu / r**2 * rho)
+        q2 = q * (beta**2 - dbeta) + 2.0 * mu / r**2 * rho * (1.0 / r + beta)
+        heat = 2.0 * math.sqrt(2.0) * m.heating_constant * ca.sqrt(rho) * w**1.5
+        g = -0.5 * beta - 1.5 * mu / (r**2 * w)  # d ln(Q)/dr
+        dg = -0.5 * dbeta + 3.0 * mu / (r**3 * w) - 1.5 * mu**2 / (r**4 * w**2)
+        out = ca.vertcat(q, q1, q2, heat, heat * g, heat * (g**2 + dg))
+        return Compiled.from_expressions("atmosphere_outputs", [r, e], [out])
+
+    def _axial_function(self, mode: int) -> Compiled:
+        if mode not in self._axial:
+            self._axial[mode] = self._build_axial(mode)
+        return self._axial[mode]
+
+    def _build_axial(self, mode: int) -> Compiled:
+        m = self.model
+        aero = m.vehicle.aero
+        r, e, mass = ca.SX.sym("r"), ca.SX.sym("E"), ca.SX.sym("m")
+        eta = ca.SX.sym("eta", 2)
+        alpha = ca.SX.sym("alpha")
+
+        def parts(a: ca.SX, rad: ca.SX) -> tuple[ca.SX, ca.SX]:
+            v = m.speed_from_energy(e, rad)
+            fc = m.flight_condition(v, rad)
+            thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
+            lift, drag = m.aerodynamic_forces(fc, a)
+            residual = lift + thrust * ca.sin(a) - m.level_flight_lift(e, mass, rad)
+            axial, _ = m.load_factors(thrust, lift, drag, a, mass)
+            return residual, axial
+
+        f, a_l = parts(alpha, r)
+        zvar = ca.vertcat(alpha, r)
+        f_grad, a_grad = ca.gradient(f, zvar), ca.gradient(a_l, zvar)
+        f_hess, a_hess = ca.hessian(f, zvar)[0], ca.hessian(a_l, zvar)[0]
+        # implicit-function theorem for alpha_L(r): F(alpha_L(r), r) = 0
+        fa, fr = f_grad[0], f_grad[1]
+        da = -fr / fa
+        d2a = -(f_hess[1, 1] + 2.0 * f_hess[0, 1] * da + f_hess[0, 0] * da**2) / fa
+        h1 = a_grad[1] + a_grad[0] * da
+        h2 = (a_hess[1, 1] + 2.0 * a_hess[0, 1] * da + a_hess[0, 0] * da**2
+              + a_grad[0] * d2a)
+        # alpha_L by Newton from the middle of the fits' range; C_L is nearly linear in alpha,
+        # so eight steps reach machine precision (the residual is returned and checked).
+        newton = ca.Function("newton", [alpha, r, e, mass, eta], [alpha - f / fa])
+        a_k = ca.SX(0.5 * (aero.alpha_min + aero.alpha_max))
+        for _ in range(8):
+            a_k = ca.fmin(ca.fmax(newton(a_k, r, e, mass, eta), -0.5), 0.8)
+        outs = ca.substitute(ca.vertcat(a_l, h1, h2, alpha, f), alpha, a_k)
+        return Compiled.from_expressions(f"level_axial_load_{mode}", [r, e, mass, eta], [outs])
+
+    def evaluate(self, name: str, radius: float, energy: float, mass: float, mode: int = 0,
+                 eta_ab: float = 1.0, eta_r: float = 0.0) -> OutputDerivatives:
+        """h, dh/dr, d^2h/dr^2 of output ``name`` at frozen (E, m) (SI; load in g0)."""
+        if name == "altitude":
+            return OutputDerivatives(radius - self.model.earth_radius, 1.0, 0.0)
+        if name == "dynamic_pressure":
+            v = self._atmosphere_outputs.first(radius, energy)
+            return OutputDerivatives(float(v[0]), float(v[1]), float(v[2]))
+        if name == "heating":
+            v = self._atmosphere_outputs.first(radius, energy)
+            return OutputDerivatives(float(v[3]), float(v[4]), float(v[5]))
+        if name == "axial_load":
+            v = self._axial_function(mode).first(radius, energy, mass, (eta_ab, eta_r))
+            return OutputDerivatives(float(v[0]), float(v[1]), float(v[2]))
+        raise ValueError(f"unknown distinguished output {name!r}; expected one of {OUTPUTS}")
+
+    def level_alpha(self, radius: float, energy: float, mass: float, mode: int,
+                    eta_ab: float = 1.0, eta_r: float = 0.0) -> tuple[float, float]:
+        """(alpha_L, level-flight residual in N) used by the level axial load output."""
+        v = self._axial_function(mode).first(radius, energy, mass, (eta_ab, eta_r))
+        return float(v[3]), float(v[4])
+
+
+@dataclass(frozen=True)
+class FastController:
+    """One feedback-linearized fast controller: a distinguished output and its PD gains.
+
+    Parameters
+    ----------
+    output
+        One of :data:`OUTPUTS`.
+    gains
+        (omega_n, zeta) of the closed fast loop.
+    """
+
+    output: str
+    gains: ControllerGains
+
+    def lift(self, outputs: OutputModels, speed: float, gamma: float, radius: float,
+             mass: float, ref: SlowReference, y_ref: float, mode: int = 0, eta_ab: float = 1.0,
+             eta_r: float = 0.0) -> tuple[float, OutputDerivatives]:
+        """Normal-force command of Eq. (27) with the PD input, and the output at the state."""
+        model = outputs.model
+        energy = float(model.specific_energy(speed, radius))
+        d = outputs.evaluate(self.output, radius, energy, mass, mode, eta_ab, eta_r)
+        dr = speed * math.sin(gamma) - ref.velocity * math.sin(ref.flight_path_angle)
+        nu = pd_input(self.gains, d.value, y_ref, d.h1, dr)
+        return linearizing_lift(model, speed, gamma, radius, mass, ref, d.h1, d.h2, nu), d
+
+
+class LiftInverter:
+    """Angle of attack for a normal-force command: C_L(M, alpha) q S + T sin(alpha) = L_cmd.
+
+    Newton's method from the middle of the aerodynamic range, compiled per engine mode
+    (the thrust is the held throttles' at the current flight condition); the caller clips
+    the result to the case's alpha limits and reports saturation.
+    """
+
+    def __init__(self, model: AscentModel) -> None:
+        self.model = model
+        self._fn: dict[int, Compiled] = {}
+
+    def _build(self, mode: int) -> Compiled:
+        m = self.model
+        aero = m.vehicle.aero
+        v, r, cmd = ca.SX.sym("V"), ca.SX.sym("r"), ca.SX.sym("L")
+        eta = ca.SX.sym("eta", 2)
+        alpha = ca.SX.sym("alpha")
+        fc = m.flight_condition(v, r)
+        thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
+        f = m.lift_force(fc, alpha) + thrust * ca.sin(alpha) - cmd
+        step = ca.Function("step", [alpha, v, r, cmd, eta], [alpha - f / ca.jacobian(f, alpha)])
+        a_k = ca.SX(0.5 * (aero.alpha_min + aero.alpha_max))
+        for _ in range(8):
+            a_k = ca.fmin(ca.fmax(step(a_k, v, r, cmd, eta), -0.5), 0.8)
+        res = ca.substitute(f, alpha, a_k)
+        return Compiled.from_expressions(f"alpha_for_lift_{mode}", [v, r, cmd, eta],
+                                         [ca.vertcat(a_k, res, thrust)])
+
+    def __call__(self, speed: float, radius: float, lift: float, mode: int, eta_ab: float,
+                 eta_r: float) -> tuple[float, float, float]:
+        """(alpha, residual N, thrust N); alpha is unclipped (the fits hold for 0-12 deg)."""
+        if mode not in self._fn:
+            self._fn[mode] = self._build(mode)
+        out = self._fn[mode].first(speed, radius, lift, (eta_ab, eta_r))
+        return float(out[0]), float(out[1]), float(out[2])

@@ -1,0 +1,191 @@
+"""The composite guidance law (paper Eq. 20) and the constraint tracker.
+
+A guidance cycle has two parts:
+
+* the **supervisor** (:meth:`Guidance.decide`), evaluated once per guidance update: it reads
+  the slow control at the current (E, m) from the tabulated slow manifold, picks the fast
+  controller (the distinguished output) and sets the throttles and the engine mode;
+* the **fast law** (:meth:`Guidance.command`): the lift of Eq. (20), L = L_s + L_f, computed in
+  one piece by the feedback-linearizing Eq. (27) about the slow-manifold point, turned into an
+  angle of attack by inverting C_L(M, alpha) q S + T sin(alpha) = L at the current state and
+  clipped to the case's alpha limits. It is evaluated at each update and held (sample and hold)
+  or continuously inside the integration.
+
+Composite law (``law: composite``): reference y_ref = h(r_s) at the current (E, m), with the
+slow manifold of the case's order (gamma_s = 0 or gamma_1); throttles and mode from the slow
+control (its optimal switching); the output is the case's, or with ``output: active`` the
+controller of the slow solution's active limit (altitude where none is active).
+
+Constraint tracker (``law: tracker``): the active limit of the slow solution picks the
+controller and its reference is the limit itself (q_max, the level axial load limit, Q_max);
+the air-breather at full throttle, rocket off; the ramjet-to-scramjet switch where their
+maximum thrusts are equal. Where the slow solution has no limit active the tracker keeps the
+controller it has.
+
+No chattering: the supervisor takes a new controller only after the slow solution has asked
+for it for ``switch_dwell`` seconds without a break, and the tracker's engine mode only moves
+forward (ramjet to scramjet), at the first update where the next mode's maximum thrust is at
+least the current one's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ssto_cli.case import Case
+from ssto_cli.dynamics import AscentModel
+from ssto_cli.fast import OUTPUTS, FastController, LiftInverter, OutputModels, SlowReference
+from ssto_cli.reduce import SlowManifold, SlowPoint
+
+__all__ = ["CONTROLLER_CODES", "Command", "Decision", "Guidance"]
+
+CONTROLLER_CODES = {name: k for k, name in enumerate(OUTPUTS)}
+"""Integer code of each fast controller in result files: 0 altitude, 1 dynamic pressure,
+2 heating, 3 level axial load."""
+
+_TRACKED = {"dynamic_pressure", "axial_load", "heating"}
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What the supervisor set at an update and holds until the next."""
+
+    controller: str
+    mode: int
+    eta_ab: float
+    eta_r: float
+
+
+@dataclass(frozen=True)
+class Command:
+    """The guidance law's output at one state."""
+
+    alpha: float
+    """Angle of attack flown (clipped to the limits), rad."""
+    alpha_wanted: float
+    """Angle of attack that would give the commanded normal force, rad."""
+    saturated: int
+    """-1 at the lower alpha limit, +1 at the upper, 0 inside."""
+    lift: float
+    """Commanded normal force L + T sin(alpha) (Eq. 27), N."""
+    output: float
+    """The distinguished output y = h(r) at the state."""
+    reference: float
+    """Its reference y_ref."""
+    slow: SlowPoint
+    """The slow control at the state's (E, m)."""
+
+
+@dataclass
+class Guidance:
+    """Composite guidance or constraint tracker for one case.
+
+    Parameters
+    ----------
+    model
+        The flown equations of motion.
+    case
+        The case: limits, alpha limits and the guidance settings (``case.guidance``).
+    manifold
+        The tabulated slow manifold of the case's order.
+    """
+
+    model: AscentModel
+    case: Case
+    manifold: SlowManifold
+    outputs: OutputModels = field(init=False)
+    inverter: LiftInverter = field(init=False)
+    _controller: str | None = field(init=False, default=None)
+    _candidate: tuple[str, float] | None = field(init=False, default=None)
+    _mode: int | None = field(init=False, default=None)
+
+    def __post_init__(self) -> None:
+        g = self.case.guidance
+        if g.output != "active" and g.output not in OUTPUTS:
+            raise ValueError(f"unknown guidance output {g.output!r}")
+        self.outputs = OutputModels(self.model)
+        self.inverter = LiftInverter(self.model)
+        aero = self.model.vehicle.aero
+        c = self.case.controls
+        self.alpha_range = (max(c.alpha_min, aero.alpha_min), min(c.alpha_max, aero.alpha_max))
+        self.controllers = {
+            name: FastController(name, getattr(g, name)) for name in OUTPUTS
+        }
+
+    @property
+    def law(self) -> str:
+        """``composite`` or ``tracker``."""
+        return self.case.guidance.law
+
+    # --- supervisor ---------------------------------------------------------------------------
+    def _wanted_controller(self, slow: SlowPoint) -> str | None:
+        g = self.case.guidance
+        if self.law == "composite" and g.output != "active":
+            return g.output
+        if slow.active in _TRACKED:
+            return slow.active
+        return "altitude" if self.law == "composite" else None
+
+    def _select(self, t: float, slow: SlowPoint) -> str:
+        wanted = self._wanted_controller(slow)
+        if self._controller is None:  # first update: take it at once
+            self._controller = wanted or "dynamic_pressure"
+            return self._controller
+        if wanted is None or wanted == self._controller:
+            self._candidate = None
+            return self._controller
+        if self._candidate is None or self._candidate[0] != wanted:
+            self._candidate = (wanted, t)
+        if t - self._candidate[1] >= self.case.guidance.switch_dwell - 1e-9:
+            self._controller, self._candidate = wanted, None
+        return self._controller
+
+    def _tracker_mode(self, speed: float, radius: float) -> int:
+        engine = self.model.vehicle.engine
+        fc = self.model.flight_condition(speed, radius)
+        if self._mode is None:
+            self._mode = int(engine.preferred_mode(fc.mach, fc.altitude))
+        elif self._mode + 1 < len(engine.modes):
+            now = float(engine.max_thrust(fc.mach, fc.altitude, self._mode))
+            nxt = float(engine.max_thrust(fc.mach, fc.altitude, self._mode + 1))
+            if nxt >= now:
+                self._mode += 1
+        return self._mode
+
+    def decide(self, t: float, state: tuple[float, float, float, float]) -> Decision:
+        """The supervisor at an update: controller, engine mode and throttles."""
+        v, _, r, m = state
+        slow = self.manifold(float(self.model.specific_energy(v, r)), m)
+        controller = self._select(t, slow)
+        if self.law == "tracker":
+            return Decision(controller, self._tracker_mode(v, r), 1.0, 0.0)
+        return Decision(controller, slow.mode, slow.eta_ab, slow.eta_r)
+
+    # --- fast law -----------------------------------------------------------------------------
+    def reference(self, decision: Decision, slow: SlowPoint, energy: float, mass: float) -> float:
+        """y_ref of the decision's controller: the limit (tracker) or h(r_s) (composite)."""
+        name = decision.controller
+        if self.law == "tracker" and name in _TRACKED:
+            return self.case.constraints.by_name(name).limit
+        r_s = self.model.earth_radius + slow.altitude
+        return self.outputs.evaluate(name, r_s, energy, mass, decision.mode, decision.eta_ab,
+                                     decision.eta_r).value
+
+    def command(self, state: tuple[float, float, float, float], decision: Decision) -> Command:
+        """The composite lift (Eqs. 20, 27) and the angle of attack that gives it."""
+        v, gamma, r, m = state
+        energy = float(self.model.specific_energy(v, r))
+        slow = self.manifold(energy, m)
+        ref = SlowReference(self.model.earth_radius + slow.altitude, slow.flight_path_angle,
+                            slow.velocity, slow.lift)
+        y_ref = self.reference(decision, slow, energy, m)
+        lift, out = self.controllers[decision.controller].lift(
+            self.outputs, v, gamma, r, m, ref, y_ref, decision.mode, decision.eta_ab,
+            decision.eta_r)
+        wanted, _, _ = self.inverter(v, r, lift, decision.mode, decision.eta_ab, decision.eta_r)
+        lo, hi = self.alpha_range
+        if not math.isfinite(wanted):
+            wanted = hi if lift > 0 else lo
+        sat = -1 if wanted < lo - 1e-9 else (1 if wanted > hi + 1e-9 else 0)
+        return Command(min(max(wanted, lo), hi), wanted, sat, lift, out.value, y_ref, slow)

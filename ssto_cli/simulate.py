@@ -1,0 +1,354 @@
+"""Closed-loop flight of the full model (Eq. 1) under the guidance law, with ``solve_ivp``.
+
+The flight runs from the case's initial state in guidance updates of 1/``update_rate``
+seconds. At each update the supervisor decides the controller, mode and throttles
+(:meth:`ssto_cli.guidance.Guidance.decide`); over the update interval Eq. (1) is integrated by
+``scipy.integrate.solve_ivp`` (RK45, rtol 1e-9) with the angle of attack held from the update
+(sample and hold) or the fast law evaluated at every right-hand-side call (continuous). Each
+interval is one ``solve_ivp`` call, so the held control is exactly piecewise constant and the
+integrator never steps across a control jump.
+
+Events end the flight (terminal, located by ``solve_ivp`` to its tolerance):
+
+* Mach ``target.final_mach`` reached (success);
+* the propellant exhausted (mass at the dry mass);
+* altitude out of bounds (below sea level or above the edge of the atmosphere);
+
+and between updates the flight also ends when the angle of attack has been saturated for
+longer than ``guidance.saturation_timeout`` (an unstable or overdriven loop), or past the time
+limit (three times the slow trajectory's time to the final Mach number).
+
+The right-hand side is the model's Eq. (1) compiled with CasADi (:mod:`ssto_cli.compiled`),
+the same expressions the optimizer uses.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ssto_cli.case import Case
+from ssto_cli.compiled import Compiled
+from ssto_cli.dynamics import AscentModel
+from ssto_cli.guidance import CONTROLLER_CODES, Command, Decision, Guidance
+from ssto_cli.reduce import ReducedTrajectory, SlowManifold, reduced_trajectory
+
+__all__ = ["Flight", "GuideOutcome", "constraint_report", "fly", "guide"]
+
+RTOL = 1e-9
+ATOL = np.array([1e-7, 1e-10, 1e-5, 1e-5])
+"""Absolute tolerances of (V m/s, gamma rad, r m, m kg)."""
+
+TIME_LIMIT_FACTOR = 3.0
+"""The flight fails past this multiple of the slow trajectory's time to the final Mach."""
+
+
+class CompiledDynamics:
+    """Eq. (1) and the Mach number, compiled per engine mode."""
+
+    def __init__(self, model: AscentModel) -> None:
+        self.model = model
+        self._rates: dict[int, Compiled] = {}
+        x = ca.SX.sym("x", 4)
+        fc = model.flight_condition(x[0], x[2])
+        self.mach = Compiled.from_expressions("mach", [x], [fc.mach])
+
+    def rates(self, mode: int) -> Compiled:
+        if mode not in self._rates:
+            x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 3)
+            f = self.model.rates(x[0], x[1], x[2], x[3], u[0], u[1], u[2], mode)
+            self._rates[mode] = Compiled.from_expressions(f"rates_{mode}", [x, u],
+                                                          [ca.vertcat(*f)])
+        return self._rates[mode]
+
+
+@dataclass
+class Flight:
+    """A guided flight: per-update samples and how it ended."""
+
+    samples: dict[str, np.ndarray]
+    success: bool
+    message: str
+    end: str
+    """``final_mach``, ``propellant``, ``altitude_low``, ``altitude_high``, ``saturation``,
+    ``time_limit`` or ``integration``."""
+    updates: int
+    rhs_evaluations: int
+    wall_time_s: float
+    saturation_time_s: float
+    longest_saturation_s: float
+    switches: list[tuple[float, float, str]] = field(default_factory=list)
+    """(time s, Mach, what) of each controller and engine-mode change."""
+
+
+def _events(case: Case, model: AscentModel, dyn: CompiledDynamics) -> list[Callable]:
+    re = model.earth_radius
+    final_mach = case.target.final_mach
+    dry = case.vehicle.dry_mass
+    edge = case.target.atmosphere_edge
+
+    def mach(t: float, y: np.ndarray) -> float:
+        return float(dyn.mach.first(y)[0]) - final_mach
+
+    def propellant(t: float, y: np.ndarray) -> float:
+        return y[3] - dry
+
+    def altitude_low(t: float, y: np.ndarray) -> float:
+        return y[2] - re
+
+    def altitude_high(t: float, y: np.ndarray) -> float:
+        return re + edge - y[2]
+
+    for f, direction in ((mach, 1.0), (propellant, -1.0), (altitude_low, -1.0),
+                         (altitude_high, -1.0)):
+        f.terminal = True  # type: ignore[attr-defined]
+        f.direction = direction  # type: ignore[attr-defined]
+    return [mach, propellant, altitude_low, altitude_high]
+
+
+_EVENT_NAMES = ("final_mach", "propellant", "altitude_low", "altitude_high")
+
+
+def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float,
+        progress: Callable[[float, float], None] | None = None) -> Flight:
+    """Fly the case's initial state under ``guidance`` until an event ends the flight.
+
+    Parameters
+    ----------
+    case, model
+        The case and the flown equations of motion.
+    guidance
+        The guidance law (fresh: it keeps the supervisor's state).
+    time_limit
+        Longest flight, s.
+    progress
+        Called after each update with (time s, Mach).
+    """
+    start = time.perf_counter()
+    g = case.guidance
+    period = g.update_period
+    continuous = g.update == "continuous"
+    dyn = CompiledDynamics(model)
+    events = _events(case, model, dyn)
+    ic = case.initial
+    y = np.array([ic.velocity, ic.flight_path_angle, model.earth_radius + ic.altitude, ic.mass])
+    t = 0.0
+    rows: list[tuple] = []
+    nfev = 0
+    sat_time = sat_run = longest = 0.0
+    switches: list[tuple[float, float, str]] = []
+    last: Decision | None = None
+    end, message = "", ""
+
+    def record(t_: float, y_: np.ndarray, d: Decision, c: Command) -> None:
+        rows.append((t_, *y_, c.alpha, d.eta_ab, d.eta_r, d.mode, CONTROLLER_CODES[d.controller],
+                     c.alpha_wanted, c.saturated, c.lift, c.output, c.reference,
+                     c.slow.altitude, c.slow.flight_path_angle, c.slow.velocity))
+
+    while True:
+        state = (float(y[0]), float(y[1]), float(y[2]), float(y[3]))
+        d = guidance.decide(t, state)
+        mach = float(dyn.mach.first(y)[0])
+        if last is not None and d.controller != last.controller:
+            switches.append((t, mach, f"controller {last.controller} -> {d.controller}"))
+        if last is not None and d.mode != last.mode:
+            switches.append((t, mach, f"engine mode {last.mode} -> {d.mode}"))
+        last = d
+        c = guidance.command(state, d)
+        record(t, y, d, c)
+        if c.saturated:
+            sat_run += period
+            sat_time += period
+            longest = max(longest, sat_run)
+            if sat_run > g.saturation_timeout + 1e-9:
+                end = "saturation"
+                side = "upper" if c.saturated > 0 else "lower"
+                lim = guidance.alpha_range[1 if c.saturated > 0 else 0]
+                message = (f"angle of attack saturated at the {side} limit "
+                           f"{math.degrees(lim):.3g} deg for more than {g.saturation_timeout:g} s "
+                           f"(t = {t:.1f} s, M {mach:.2f}; command "
+                           f"{math.degrees(c.alpha_wanted):.3g} deg): the loop cannot follow "
+                           "the reference with these gains")
+                break
+        else:
+            sat_run = 0.0
+        if t >= time_limit:
+            end = "time_limit"
+            message = f"time limit {time_limit:.0f} s reached at M {mach:.2f}"
+            break
+        rates = dyn.rates(d.mode)
+        if continuous:
+            def rhs(_t: float, yy: np.ndarray, d: Decision = d,
+                    rates: Compiled = rates) -> np.ndarray:
+                cc = guidance.command((yy[0], yy[1], yy[2], yy[3]), d)
+                return rates.first(yy, (cc.alpha, d.eta_ab, d.eta_r))
+        else:
+            u = (c.alpha, d.eta_ab, d.eta_r)
+
+            def rhs(_t: float, yy: np.ndarray, u: tuple = u,
+                    rates: Compiled = rates) -> np.ndarray:
+                return rates.first(yy, u)
+
+        t_next = (len(rows)) * period  # the k-th update is at k * period (no drift)
+        span = t_next - t
+        sol = solve_ivp(rhs, (t, t_next), y, method="RK45", rtol=RTOL, atol=ATOL,
+                        first_step=span, max_step=span, events=events)
+        nfev += sol.nfev
+        if sol.status == -1:
+            end, message = "integration", f"integration failed at t = {t:.1f} s: {sol.message}"
+            break
+        if sol.status == 1:
+            k = next(i for i, te in enumerate(sol.t_events) if te.size)
+            t = float(sol.t_events[k][0])
+            y = sol.y_events[k][0]
+            end = _EVENT_NAMES[k]
+            c_end = guidance.command((float(y[0]), float(y[1]), float(y[2]), float(y[3])), d)
+            record(t, y, d, c_end if continuous else
+                   Command(c.alpha, c.alpha_wanted, c.saturated, c.lift, c_end.output,
+                           c_end.reference, c_end.slow))
+            message = {
+                "final_mach": f"reached M {case.target.final_mach:g} at t = {t:.1f} s",
+                "propellant": f"propellant exhausted at t = {t:.1f} s, M {mach:.2f}",
+                "altitude_low": f"altitude fell to sea level at t = {t:.1f} s",
+                "altitude_high": (f"climbed out of the atmosphere at t = {t:.1f} s, "
+                                  f"M {mach:.2f}"),
+            }[end]
+            break
+        t, y = float(sol.t[-1]), sol.y[:, -1]
+        if progress is not None:
+            progress(t, mach)
+    names = ("time", "velocity", "flight_path_angle", "radius", "mass", "alpha",
+             "throttle_airbreather", "throttle_rocket", "mode", "controller", "alpha_command",
+             "saturated", "lift_command", "output", "output_reference", "slow_altitude",
+             "slow_flight_path_angle", "slow_velocity")
+    arr = np.array(rows, dtype=float)
+    samples = {n: arr[:, i] for i, n in enumerate(names)}
+    return Flight(samples, end == "final_mach", message, end, len(rows), nfev,
+                  time.perf_counter() - start, sat_time, longest, switches)
+
+
+def flight_arrays(model: AscentModel, samples: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Trajectory arrays (names of ``STANDARD_TRAJECTORY`` and the guide's own) of a flight."""
+    s = samples
+    v, gam, r, m, alpha = (s["velocity"], s["flight_path_angle"], s["radius"], s["mass"],
+                           s["alpha"])
+    fc = model.flight_condition(v, r)
+    modes = s["mode"].astype(int)
+    n = len(v)
+    lift, drag, thrust = np.zeros(n), np.zeros(n), np.zeros(n)
+    for k in np.unique(modes):
+        sel = modes == k
+        f = model.forces(v[sel], r[sel], alpha[sel], s["throttle_airbreather"][sel],
+                         s["throttle_rocket"][sel], int(k))
+        lift[sel], drag[sel], thrust[sel] = f.lift, f.drag, f.thrust
+    axial, normal = model.load_factors(thrust, lift, drag, alpha, m)
+    r_s = model.earth_radius + s["slow_altitude"]
+    e = model.specific_energy(v, r)
+    slow_q = model.atmosphere.density(s["slow_altitude"]) * (e + model.mu / r_s)
+    out = {
+        "time": s["time"], "altitude": r - model.earth_radius, "velocity": v,
+        "flight_path_angle": gam, "mass": m, "energy": e, "mach": fc.mach,
+        "dynamic_pressure": fc.dynamic_pressure, "heating": model.heating_rate(v, r),
+        "axial_load": axial, "normal_load": normal, "alpha": alpha, "lift": lift,
+        "throttle_airbreather": s["throttle_airbreather"],
+        "throttle_rocket": s["throttle_rocket"],
+        "slow_altitude": s["slow_altitude"], "slow_flight_path_angle": s["slow_flight_path_angle"],
+        "slow_dynamic_pressure": slow_q,
+    }
+    for name in ("mode", "controller", "alpha_command", "saturated", "lift_command", "output",
+                 "output_reference"):
+        out[name] = s[name]
+    return out
+
+
+def constraint_report(case: Case, arrays: dict[str, np.ndarray]) -> dict[str, dict[str, float]]:
+    """Per limit: largest value, relative overshoot above the limit and time spent above it.
+
+    The samples are the guidance updates (and the final event); the time above a limit counts
+    each sample interval whose starting sample is above it.
+    """
+    t = arrays["time"]
+    dt = np.diff(t, append=t[-1])
+    out = {}
+    for name in ("dynamic_pressure", "axial_load", "normal_load", "heating"):
+        c = case.constraints.by_name(name)
+        values = np.abs(arrays[name])
+        peak = float(values.max())
+        over = values > c.limit
+        out[name] = {
+            "limit": c.limit, "enabled": c.enabled, "max": peak,
+            "max_overshoot": max(0.0, peak / c.limit - 1.0),
+            "time_over_limit_s": float(dt[over].sum()),
+        }
+    return out
+
+
+@dataclass
+class GuideOutcome:
+    """A guided flight with the slow trajectory its guidance followed."""
+
+    flight: Flight
+    arrays: dict[str, np.ndarray]
+    constraints: dict[str, dict[str, float]]
+    slow: ReducedTrajectory
+    manifold_time_s: float
+    tracking: dict[str, float]
+
+
+def tracking_figures(case: Case, arrays: dict[str, np.ndarray]) -> dict[str, float]:
+    """How well the flight follows the slow manifold and its controller's reference.
+
+    RMS and largest altitude difference from the slow manifold over the whole flight and
+    after the initial transient (five closed-loop time constants 1/(zeta omega_n) of the
+    slowest controller gain in the case); RMS relative output error of the flown
+    controller against its reference after the transient.
+    """
+    t = arrays["time"]
+    dh = arrays["altitude"] - arrays["slow_altitude"]
+    g = case.guidance
+    settle = max(5.0 / (c.zeta * c.omega_n) for c in (g.altitude, g.dynamic_pressure,
+                                                        g.heating, g.axial_load))
+    late = t >= min(settle, t[-1])
+    ref = arrays["output_reference"]
+    rel = (arrays["output"] - ref) / np.where(np.abs(ref) > 0, np.abs(ref), 1.0)
+    return {
+        "settling_time_s": settle,
+        "rms_altitude_error_m": float(np.sqrt(np.mean(dh**2))),
+        "max_altitude_error_m": float(np.max(np.abs(dh))),
+        "rms_altitude_error_settled_m": float(np.sqrt(np.mean(dh[late] ** 2))),
+        "rms_output_error_settled": float(np.sqrt(np.mean(rel[late] ** 2))),
+    }
+
+
+def guide(case: Case, model: AscentModel, *, steps: int = 240,
+          progress: Callable[[str, Any], None] | None = None) -> GuideOutcome:
+    """Build the slow manifold of the case's order and fly the case under its guidance law.
+
+    ``progress(stage, value)`` is called with ("manifold", (k, n)) during the slow
+    trajectory and ("flight", (t, M)) during the flight.
+    """
+    t0 = time.perf_counter()
+    order = case.guidance.manifold_order
+    slow = reduced_trajectory(
+        case, model, order=order, steps=steps,
+        progress=None if progress is None else (lambda k, n: progress("manifold", (k, n))))
+    manifold_time = time.perf_counter() - t0
+    if not slow.success:
+        raise ValueError(f"the slow manifold does not reach M {case.target.final_mach:g}: "
+                         f"{slow.message}")
+    manifold = SlowManifold(slow, model)
+    law = Guidance(model, case, manifold)
+    a = slow.arrays
+    t_final = float(np.interp(case.target.final_mach, a["mach"], a["time"]))
+    flight = fly(case, model, law, time_limit=TIME_LIMIT_FACTOR * t_final,
+                 progress=None if progress is None else (lambda t, m: progress("flight", (t, m))))
+    arrays = flight_arrays(model, flight.samples)
+    return GuideOutcome(flight, arrays, constraint_report(case, arrays), slow, manifold_time,
+                        tracking_figures(case, arrays))
