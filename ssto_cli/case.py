@@ -241,7 +241,7 @@ class GuidanceGains:
     law: Literal["composite", "tracker"] = "composite"
     output: str = "active"
     update: Literal["sample-and-hold", "continuous"] = "sample-and-hold"
-    saturation_timeout: float = 10.0
+    saturation_timeout: float = 30.0
     switch_dwell: float = 1.0
 
     @property

@@ -362,6 +362,10 @@ def optimize(
     quiet: Annotated[bool, typer.Option("--quiet", "-q",
                                         help="No progress or tables; only the exit code and "
                                              "errors.")] = False,
+    warm_start: Annotated[Path | None, typer.Option(
+        "--warm-start", metavar="RESULT.h5",
+        help="Start from the trajectory of this optimize result (a solved neighbour case) "
+             "instead of the automatic starts.")] = None,
 ) -> None:
     """Solve the full-order minimum-fuel ascent (paper Eqs. 1-7) by direct collocation.
 
@@ -399,10 +403,27 @@ def optimize(
         )
 
     c = loaded.case
+    guesses = None
+    if warm_start is not None:
+        from ssto_cli.io.results import ResultFileError, read_result
+        from ssto_cli.optimize import warm_start_guesses
+
+        try:
+            start = read_result(warm_start)
+            if start.kind != "optimize":
+                fail(f"{warm_start}: --warm-start: a {start.kind} result; expected the result "
+                     "of ssto optimize")
+            guesses = warm_start_guesses({k: s.values for k, s in start.arrays.items()},
+                                         len(c.vehicle.engine.modes))
+        except ResultFileError as exc:
+            fail(f"--warm-start: {exc}")
+        except ValueError as exc:
+            fail(f"{warm_start}: --warm-start: {exc}")
+        info(f"optimize {case}: warm start from {warm_start}", quiet=quiet)
     info(f"optimize {case}: {len(c.vehicle.engine.modes)} phases, "
          f"{c.numerics.mesh_nodes} nodes, tolerance {c.numerics.tolerance:g}", quiet=quiet)
     try:
-        outcome = run_optimize(c, progress=progress)
+        outcome = run_optimize(c, guesses=guesses, progress=progress)
     except InfeasibleCase as exc:
         result = Result("optimize", False, str(exc), {}, {}, CaseRecord.from_loaded(loaded),
                         clock.provenance(), status="Infeasible_Initial_State")
@@ -429,6 +450,8 @@ def optimize(
         constraint_sequence=Scalar(
             ", ".join(f"{a.constraint} M {a.mach_start:.1f}-{a.mach_end:.1f}"
                       for a in outcome.arcs), "", "arcs on which a limit is active"),
+        warm_start=Scalar(str(warm_start or ""), "",
+                          "result file the optimizer started from ('' for the automatic starts)"),
     )
     history = {
         key: Series(np.array([h[key] for h in sol.history]), unit, desc)
@@ -601,6 +624,152 @@ def compare(
         typer.echo(rows_csv(rows), nl=False)
     else:
         _stdout_console().print(comparison_table(runs))
+
+
+@app.command()
+def sweep(
+    sweep_file: Annotated[Path, typer.Argument(
+        metavar="SWEEP.yaml", show_default=False,
+        help="The sweep file: base case, command, parameters (docs/cli.md).")],
+    jobs: Annotated[int | None, typer.Option(
+        "--jobs", "-j", min=1, metavar="N",
+        help="Cases run at once (default: the number of CPUs; with --scheduler, the "
+             "cluster's worker threads).")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        "--scheduler", metavar="ADDRESS",
+        help="Run the cases on this Dask distributed scheduler (tcp://host:8786) instead of "
+             "the local pool; needs the 'cluster' extra.")] = None,
+    out: Annotated[Path | None, typer.Option(
+        "--out", "-o", metavar="DIR",
+        help="Sweep directory (default: runs/sweep-<name>); a rerun skips its finished "
+             "cases.")] = None,
+    no_continuation: Annotated[bool, typer.Option(
+        "--no-continuation",
+        help="optimize: start every case from the automatic starts, not from a solved "
+             "neighbour.")] = False,
+    dry_run: Annotated[bool, typer.Option(
+        "--dry-run", help="Check and list the expanded cases; run nothing.")] = False,
+) -> None:
+    """Run a base case over swept parameters, in parallel, each case through the real CLI.
+
+    Every expanded case is checked before anything runs (exit 2 naming the file and field if
+    one is bad). Each case runs as its own 'ssto <command>' subprocess; its result is
+    DIR/results/<id>.h5, <id> a digest of the resolved case, so a rerun skips finished
+    cases. A failure or crash in one case never stops the others. Writes DIR/summary.csv and
+    DIR/summary.h5 with the key figures per case. Exit 0 if every case is ok, 1 if any failed
+    or crashed, 2 for a bad sweep file, 130 if interrupted.
+
+    Example: ssto sweep configs/sweeps/qmax.yaml --jobs 2
+    """
+    from ssto_cli.io.cases import CaseError
+    from ssto_cli.sweep import load_sweep, run_sweep, summary_table, write_summaries
+
+    try:
+        spec = load_sweep(sweep_file)
+    except CaseError as exc:
+        fail(str(exc))
+    directory = out if out is not None else RUNS_DIR / f"sweep-{spec.name}"
+    info(f"sweep {sweep_file}: {len(spec.cases)} {spec.command} cases "
+         f"({spec.combine} of {', '.join(spec.parameters)}) into {directory}")
+    if dry_run:
+        from rich.table import Table
+
+        table = Table(title=f"{sweep_file}: {len(spec.cases)} cases (not run)",
+                      title_justify="left")
+        for name in ("#", "id", *spec.parameters, *spec.ties):
+            table.add_column(name)
+        for c in spec.cases:
+            table.add_row(str(c.index + 1), c.id, *(str(c.parameters[p]) for p in
+                                                    [*spec.parameters, *spec.ties]))
+        _stdout_console().print(table)
+        return
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        fail(f"{directory}: cannot create the sweep directory ({exc.strerror or exc})")
+
+    import signal
+
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    def _terminate(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    console = Console(stderr=True, highlight=False)
+    progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                        TimeElapsedColumn(), console=console)
+    bar = progress.add_task(f"sweep {spec.name}", total=len(spec.cases))
+
+    def on_event(kind: str, row) -> None:
+        if kind == "start":
+            return
+        progress.advance(bar)
+        c = row.case
+        done = "done earlier" if kind == "reused" else f"{row.wall_time_s:.1f} s, {row.start}"
+        line = f"{row.status:9s} case {c.index + 1}/{len(spec.cases)} {c.id} ({c.label()}; {done})"
+        if row.status != "ok":
+            line += f": {row.message}"
+        progress.console.print(line, markup=False)
+
+    try:
+        with progress:
+            report = run_sweep(spec, directory, jobs=jobs, scheduler=scheduler,
+                               continuation=False if no_continuation else None,
+                               on_event=on_event)
+    except RuntimeError as exc:
+        fail(str(exc))
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    csv_path, h5_path = write_summaries(report, spec)
+    header, rows = summary_table(report, spec)
+    if not report.interrupted:
+        from rich.table import Table
+
+        params = [*spec.parameters, *spec.ties]
+        shown = {"index": "#", "id": "id", "status": "status", "start": "start",
+                 **{p: ".".join(p.split(".")[-2:]) for p in params},
+                 "fuel_to_mach21_kg": "fuel to M21 (kg)", "mass_in_orbit_kg": "in orbit (kg)",
+                 "ipopt_iterations": "IPOPT its", "run_wall_time_s": "wall (s)"}
+        table = Table(title=f"sweep {spec.name}: {report.count('ok')} of {len(rows)} ok "
+                            f"({report.pool})", title_justify="left")
+        cols = [header.index(k) for k in shown if k in header]
+        for k in cols:
+            table.add_column(shown[header[k]], overflow="fold")
+
+        def cell(name: str, value: object) -> str:
+            if value is None:
+                return "-"
+            if name == "id":
+                return str(value)[:8]
+            if name == "start":
+                return str(value).replace("warm start from ", "warm ")[:13]
+            if isinstance(value, float):
+                return f"{value:,.1f}" if name == "run_wall_time_s" else f"{value:,.0f}"
+            return str(value)
+
+        for r in rows:
+            table.add_row(*(cell(header[k], r[k]) for k in cols))
+        stdout = _stdout_console()
+        if not stdout.is_terminal:  # a file or a pipe: one line a case, however wide
+            stdout.width = max(stdout.width, 160)
+        stdout.print(table)
+    info(f"wrote {csv_path} and {h5_path}")
+    counts = {s: report.count(s) for s in ("ok", "failed", "bad-input", "crashed")}
+    info("cases: " + ", ".join(f"{v} {k}" for k, v in counts.items() if v)
+         + (f" ({sum(r.reused for r in report.rows)} done in an earlier run)"
+            if any(r.reused for r in report.rows) else ""))
+    if report.interrupted:
+        left = sum(1 for r in report.rows if r.status in ("interrupted", "not run"))
+        typer.echo(f"ssto: sweep interrupted: {left} cases not finished; run the same command "
+                   "again to finish them (finished cases are kept)", err=True)
+        raise typer.Exit(130)
+    for r in report.rows:
+        if r.status != "ok":
+            typer.echo(f"ssto: sweep: case {r.case.index + 1} ({r.case.label()}) {r.status}: "
+                       f"{r.message}", err=True)
+    raise typer.Exit(report.exit_code)
 
 
 def main() -> None:

@@ -66,7 +66,7 @@ class Command:
     alpha_wanted: float
     """Angle of attack that would give the commanded normal force, rad."""
     saturated: int
-    """-1 at the lower alpha limit, +1 at the upper, 0 inside."""
+    """-1 at the lower alpha limit, +1 at the upper or at the normal-load limit, 0 inside."""
     lift: float
     """Commanded normal force L + T sin(alpha) (Eq. 27), N."""
     output: float
@@ -184,8 +184,21 @@ class Guidance:
             self.outputs, v, gamma, r, m, ref, y_ref, decision.mode, decision.eta_ab,
             decision.eta_r)
         wanted, _, _ = self.inverter(v, r, lift, decision.mode, decision.eta_ab, decision.eta_r)
+        sat = 0
+        n_lim = self.case.constraints.normal_load
+        if n_lim.enabled and abs(lift) > n_lim.limit * m * self.model.g0:
+            # the normal-load limit bounds the lift command (|n| ~ |L| / (m g0) at small alpha)
+            flown = math.copysign(n_lim.limit * m * self.model.g0, lift)
+            alpha, _, _ = self.inverter(v, r, flown, decision.mode, decision.eta_ab,
+                                        decision.eta_r)
+            sat = 1 if lift > 0 else -1
+        else:
+            alpha = wanted
         lo, hi = self.alpha_range
-        if not math.isfinite(wanted):
-            wanted = hi if lift > 0 else lo
-        sat = -1 if wanted < lo - 1e-9 else (1 if wanted > hi + 1e-9 else 0)
-        return Command(min(max(wanted, lo), hi), wanted, sat, lift, out.value, y_ref, slow)
+        if not math.isfinite(alpha):
+            alpha = hi if lift > 0 else lo
+        if alpha < lo - 1e-9:
+            sat = -1
+        elif alpha > hi + 1e-9:
+            sat = 1
+        return Command(min(max(alpha, lo), hi), wanted, sat, lift, out.value, y_ref, slow)

@@ -103,8 +103,9 @@ def test_help_teaches_commands_and_exit_codes():
     assert "configs/paper.yaml" in text
     assert runner.invoke(app, ["optimize", "--help"]).exit_code == 0
     assert runner.invoke(app, ["reduce", "--help"]).exit_code == 0
-    for later in ("guide", "sweep"):  # only commands that exist are registered
-        assert runner.invoke(app, [later, "--help"]).exit_code == 2
+    assert runner.invoke(app, ["guide", "--help"]).exit_code == 0
+    assert runner.invoke(app, ["compare", "--help"]).exit_code == 0
+    assert runner.invoke(app, ["sweep", "--help"]).exit_code == 0
 
 
 def test_version_in_process():

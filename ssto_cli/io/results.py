@@ -403,11 +403,14 @@ def trajectory_key_figures(arrays: Mapping[str, Series], final_mach: float = 21.
     mach, mass = arrays.get("mach"), arrays.get("mass")
     if mach is not None and mass is not None and mass.values.size:
         m_, M = mass.values, mach.values
-        above = np.nonzero(M >= final_mach)[0]
+        # 1e-9 relative slack: a simulation's terminal event lands on M_final to round-off
+        above = np.nonzero(M >= final_mach * (1.0 - 1e-9))[0]
         if above.size:
             i = int(above[0])
             if i == 0:
                 fuel = 0.0
+            elif M[i] <= final_mach:
+                fuel = float(m_[0] - m_[i])
             else:
                 w = (final_mach - M[i - 1]) / (M[i] - M[i - 1])
                 fuel = float(m_[0] - (m_[i - 1] + w * (m_[i] - m_[i - 1])))

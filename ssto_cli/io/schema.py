@@ -472,7 +472,7 @@ class GuidanceConfig(_Section):
     law: Literal["composite", "tracker"] = "composite"
     output: Literal["active", "altitude", "dynamic_pressure", "heating", "axial_load"] = "active"
     update: Literal["sample-and-hold", "continuous"] = "sample-and-hold"
-    saturation_timeout: PositiveDuration = 10.0
+    saturation_timeout: PositiveDuration = 30.0
     switch_dwell: PositiveDuration = 1.0
 
     @field_validator("update_rate")

@@ -1,0 +1,43 @@
+# A quick guided flight for tests and CI: the constraint tracker on the paper's case from
+# M 3 to M 6 (q, then the level axial load), updates at 2 Hz. Same physics as configs/paper.yaml.
+name: guide-quick
+description: The constraint tracker from M 3 to M 6 at 2 Hz.
+
+vehicle:
+  file: ../vehicles/winged-cone.yaml
+
+initial:
+  mach: 3.0
+  dynamic_pressure: 2000 lbf/ft**2
+  weight: 280000 lbf
+  flight_path_angle: 0 deg
+
+constraints:
+  dynamic_pressure: {limit: 2000 lbf/ft**2, enabled: true}
+  axial_load: {limit: 1 g0, enabled: true}
+  normal_load: {limit: 3 g0, enabled: true}
+  heating: {limit: 400 BTU/ft**2/s, enabled: true}
+
+target:
+  orbit_altitude: 100 nmi
+  atmosphere_edge: 354000 ft
+  final_mach: 6
+
+controls:
+  alpha_limits: [0 deg, 12 deg]
+
+guidance:
+  law: tracker
+  manifold_order: 1
+  altitude: {omega_n: 0.3 rad/s, zeta: 0.78}
+  dynamic_pressure: {omega_n: 0.3 rad/s, zeta: 0.78}
+  heating: {omega_n: 0.3 rad/s, zeta: 0.78}
+  axial_load: {omega_n: 0.3 rad/s, zeta: 0.78}
+  update_rate: 2 Hz
+
+numerics:
+  transcription: hermite-simpson
+  mesh_nodes: 20
+  tolerance: 1.0e-3
+  max_iterations: 500
+  max_refinements: 1

@@ -1,0 +1,184 @@
+"""Guidance and closed-loop flight: `ssto guide` end to end, the supervisor, the reports."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from ssto_cli.cli import app
+from ssto_cli.guidance import Guidance
+from ssto_cli.io.cases import load_case
+from ssto_cli.io.results import read_result
+from ssto_cli.reduce import SlowPoint
+from ssto_cli.simulate import constraint_report
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+runner = CliRunner()
+
+# The quick tracker flight (M 3 to M 6 at 2 Hz) measures 0.4 % over q_max and 2.4 % over the
+# axial limit (the level axial load it regulates is not the flown load); these are the
+# stated tolerances.
+Q_OVERSHOOT_TOL = 0.02
+AXIAL_OVERSHOOT_TOL = 0.05
+
+
+@pytest.fixture(scope="module")
+def quick_flight(tmp_path_factory):
+    out = tmp_path_factory.mktemp("guide") / "quick.h5"
+    res = runner.invoke(app, ["guide", str(CONFIGS / "small" / "guide-quick.yaml"),
+                              "--steps", "40", "--out", str(out), "--quiet"])
+    return res, out
+
+
+def test_small_guided_flight_through_the_cli_reaches_its_end_within_its_limits(quick_flight):
+    res, out = quick_flight
+    assert res.exit_code == 0, res.output
+    r = read_result(out)
+    assert r.kind == "guide" and r.success and r.status == "final_mach"
+    mach = r.arrays["mach"].values
+    assert mach[-1] == pytest.approx(6.0, abs=1e-6)
+    assert np.all(np.diff(r.arrays["time"].values) > 0)
+    over = {k: s.value for k, s in r.summary["max_overshoot"].items()}
+    assert over["dynamic_pressure"] < Q_OVERSHOOT_TOL
+    assert over["axial_load"] < AXIAL_OVERSHOOT_TOL
+    assert over["heating"] == 0.0 and over["normal_load"] == 0.0
+    # the tracker flew q, then the level axial load, and switched to the scramjet
+    codes = r.arrays["controller"].values
+    assert codes[0] == 1 and codes[-1] == 3
+    assert np.all(np.diff(codes) >= 0)  # no chattering back
+    assert np.all(np.diff(r.arrays["mode"].values) >= 0)
+    assert r.arrays["mode"].values[-1] == 1
+    fuel = r.summary["fuel_to_mach21_kg"].value
+    m = r.arrays["mass"].values
+    assert fuel == pytest.approx(m[0] - m[-1], rel=1e-9) and fuel > 0
+
+
+def test_show_json_of_a_guide_result_has_the_contract_keys(quick_flight):
+    _, out = quick_flight
+    res = runner.invoke(app, ["show", str(out), "--json"])
+    assert res.exit_code == 0
+    d = json.loads(res.stdout)
+    for key in ("kind", "success", "message", "case", "wall_time_s", "fuel_to_mach21_kg",
+                "max_dynamic_pressure_pa", "max_heating_w_m2", "max_axial_load_g",
+                "max_normal_load_g", "max_overshoot"):
+        assert key in d, key
+    assert d["kind"] == "guide"
+    assert set(d["max_overshoot"]) == {"dynamic_pressure", "axial_load", "normal_load",
+                                       "heating"}
+
+
+def test_unstable_loop_ends_with_exit_1_and_says_why(tmp_path):
+    out = tmp_path / "unstable.h5"
+    res = runner.invoke(app, ["guide", str(CONFIGS / "small" / "guide-unstable.yaml"),
+                              "--steps", "40", "--out", str(out), "--quiet"])
+    assert res.exit_code == 1
+    assert "saturated" in res.output and "gains" in res.output
+    r = read_result(out)
+    assert not r.success and r.status == "saturation"
+    assert r.summary["longest_saturation_s"].value > 5.0
+
+
+def test_guide_bad_input_exits_2_and_writes_nothing(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    text = (CONFIGS / "small" / "guide-quick.yaml").read_text()
+    bad.write_text(text.replace("law: tracker", "law: bang-bang").replace(
+        "../vehicles/", str(CONFIGS / "vehicles") + "/"))
+    out = tmp_path / "x.h5"
+    res = runner.invoke(app, ["guide", str(bad), "--out", str(out)])
+    assert res.exit_code == 2
+    assert "law" in res.output
+    assert not out.exists()
+
+
+# --- supervisor ---------------------------------------------------------------------------
+class _FakeManifold:
+    """Slow solution whose active limit follows the energy: q, none, axial load, heating."""
+
+    def __init__(self, edges):
+        self.edges = edges
+
+    def __call__(self, energy, mass):
+        active = "dynamic_pressure"
+        for e, name in self.edges:
+            if energy >= e:
+                active = name
+        return SlowPoint(30e3, 0.0, 2000.0, 1e6, 1.0, 0.0, 0, active)
+
+
+def _tracker(paper_case, paper_model, edges, dwell=1.0):
+    g = dataclasses.replace(paper_case.guidance, law="tracker", switch_dwell=dwell)
+    return Guidance(paper_model, dataclasses.replace(paper_case, guidance=g),
+                    _FakeManifold(edges))
+
+
+def test_supervisor_switches_only_after_the_dwell_and_holds_through_gaps(paper_case,
+                                                                        paper_model):
+    m = paper_model
+    r = m.earth_radius + 20e3
+
+    def state(energy):
+        return (math.sqrt(2 * (energy + m.mu / r)), 0.0, r, 1e5)
+
+    e0 = float(m.specific_energy(1500.0, r))
+    law = _tracker(paper_case, paper_model, [(e0 + 1e5, ""), (e0 + 2e5, "axial_load")])
+    seq = [(0.0, e0), (0.5, e0 + 1.5e5), (1.0, e0 + 2.5e5), (1.5, e0 + 1.5e5),
+           (2.0, e0 + 2.5e5), (2.5, e0 + 2.5e5), (3.0, e0 + 2.5e5)]
+    got = [law.decide(t, state(e)).controller for t, e in seq]
+    # a gap ("" active) keeps q; a one-update blip to the axial limit is ignored; the axial
+    # controller is taken once it has been asked for 1 s without a break
+    assert got == ["dynamic_pressure"] * 6 + ["axial_load"]
+
+
+def test_tracker_switches_modes_forward_where_the_thrusts_are_equal(paper_case, paper_model):
+    m = paper_model
+    law = _tracker(paper_case, paper_model, [])
+    r = m.earth_radius + 22e3
+    engine = m.vehicle.engine
+    modes = []
+    for mach in np.linspace(3.5, 7.0, 36):
+        v = mach * float(m.atmosphere.speed_of_sound(22e3))
+        modes.append(law.decide(0.0, (v, 0.0, r, 1e5)).mode)
+    assert modes[0] == 0 and modes[-1] == 1
+    assert np.all(np.diff(modes) >= 0)
+    k = int(np.argmax(np.array(modes) == 1))
+    machs = np.linspace(3.5, 7.0, 36)
+    t = [[float(engine.max_thrust(M, 22e3, j)) for j in (0, 1)] for M in machs[k - 1:k + 1]]
+    assert t[0][1] < t[0][0] and t[1][1] >= t[1][0]
+
+
+def test_constraint_report_overshoot_and_time_over(paper_case):
+    q = paper_case.constraints.dynamic_pressure.limit
+    t = np.arange(0.0, 10.0, 1.0)
+    vals = np.full(t.size, 0.5 * q)
+    vals[3:6] = [1.01 * q, 1.05 * q, 1.02 * q]
+    arrays = {"time": t, "dynamic_pressure": vals, "axial_load": -np.full(t.size, 1.2),
+              "normal_load": np.zeros(t.size), "heating": np.zeros(t.size)}
+    rep = constraint_report(paper_case, arrays)
+    assert rep["dynamic_pressure"]["max_overshoot"] == pytest.approx(0.05)
+    assert rep["dynamic_pressure"]["time_over_limit_s"] == pytest.approx(3.0)
+    assert rep["axial_load"]["max_overshoot"] == pytest.approx(0.2)  # |a| against the limit
+    assert rep["heating"]["max_overshoot"] == 0.0
+
+
+def test_continuous_and_sampled_laws_agree_on_a_short_flight(paper_model):
+    from ssto_cli.simulate import guide
+
+    case = load_case(CONFIGS / "small" / "guide-quick.yaml").case
+    case = dataclasses.replace(case, target=dataclasses.replace(case.target, final_mach=3.6))
+    out = {}
+    for update in ("sample-and-hold", "continuous"):
+        g = dataclasses.replace(case.guidance, update=update, update_rate=20.0)
+        o = guide(dataclasses.replace(case, guidance=g), paper_model, steps=20)
+        assert o.flight.success, o.flight.message
+        out[update] = o
+    a, b = out["sample-and-hold"].arrays, out["continuous"].arrays
+    fa = a["mass"][0] - a["mass"][-1]
+    fb = b["mass"][0] - b["mass"][-1]
+    assert fa == pytest.approx(fb, rel=2e-3)
+    assert a["time"][-1] == pytest.approx(b["time"][-1], rel=2e-3)
