@@ -125,7 +125,9 @@ def case_facts(result: Result) -> CaseFacts:
 
 
 def _first_crossing(mach: np.ndarray, final_mach: float) -> int | None:
-    above = np.flatnonzero(mach >= final_mach)
+    # 1e-9 relative slack: a simulation's terminal event lands on the final Mach number only
+    # to round-off
+    above = np.flatnonzero(mach >= final_mach * (1.0 - 1e-9))
     return int(above[0]) if above.size else None
 
 
@@ -137,8 +139,8 @@ def time_to_mach(arrays: Mapping[str, np.ndarray], final_mach: float) -> float:
     i = _first_crossing(np.asarray(mach), final_mach)
     if i is None:
         return math.nan
-    if i == 0:
-        return float(t[0])
+    if i == 0 or mach[i] <= final_mach:
+        return float(t[i])
     w = (final_mach - mach[i - 1]) / (mach[i] - mach[i - 1])
     return float(t[i - 1] + w * (t[i] - t[i - 1]))
 

@@ -30,6 +30,7 @@ __all__ = [
     "STATE_TOLERANCE",
     "initial_meshes",
     "run_optimize",
+    "warm_start_guesses",
     "verification_tolerances",
 ]
 
@@ -174,6 +175,50 @@ def initial_meshes(case: Case, n_phases: int) -> list[np.ndarray]:
     rest = max(4, segments - first)
     per_phase = [first] + [max(4, rest // (n_phases - 1))] * (n_phases - 1)
     return [ocp.uniform_mesh(n) for n in per_phase]
+
+
+WARM_START_ARRAYS = ("time", "velocity", "flight_path_angle", "altitude", "mass", "alpha",
+                     "throttle_airbreather", "throttle_rocket", "mode")
+"""Trajectory arrays of an optimize result that :func:`warm_start_guesses` reads."""
+
+
+def warm_start_guesses(arrays: dict[str, np.ndarray], n_phases: int) -> list[ocp.PhaseGuess]:
+    """Phase guesses from the trajectory of a solved neighbour (continuation).
+
+    The trajectory (as :func:`ssto_cli.ascent.trajectory_arrays` writes it into a result
+    file) is split where its ``mode`` changes; each later phase starts at the last sample of
+    the one before, where the phases meet. The optimizer then starts from this guess alone,
+    without the multi-start.
+
+    Parameters
+    ----------
+    arrays
+        The arrays of :data:`WARM_START_ARRAYS`.
+    n_phases
+        Phases of the problem to start (one per air-breathing mode).
+
+    Raises
+    ------
+    ValueError
+        When an array is missing or the trajectory does not have ``n_phases`` modes.
+    """
+    missing = [k for k in WARM_START_ARRAYS if k not in arrays]
+    if missing:
+        raise ValueError(f"the trajectory lacks {', '.join(missing)}; expected the result of "
+                         "ssto optimize")
+    mode = np.asarray(arrays["mode"])
+    starts = [0, *(np.flatnonzero(np.diff(mode) != 0) + 1).tolist(), mode.size]
+    if len(starts) - 1 != n_phases:
+        raise ValueError(f"the trajectory has {len(starts) - 1} engine phases; the case has "
+                         f"{n_phases}")
+    t = np.asarray(arrays["time"])
+    x = np.vstack([arrays[k] for k in ("velocity", "flight_path_angle", "altitude", "mass")])
+    u = np.vstack([arrays[k] for k in ("alpha", "throttle_airbreather", "throttle_rocket")])
+    guesses = []
+    for k in range(n_phases):
+        a, b = max(starts[k] - 1, 0), starts[k + 1]
+        guesses.append(ocp.PhaseGuess(t[a:b] - t[a], x[:, a:b], u[:, a:b]))
+    return guesses
 
 
 def run_optimize(

@@ -22,6 +22,7 @@ __all__ = [
     "DIMENSIONS",
     "UnitError",
     "Dimension",
+    "magnitude_in",
     "parse_quantity",
     "format_quantity",
     "registry",
@@ -155,6 +156,21 @@ def parse_quantity(text: str, dimension: str) -> float:
             )
     value = float(q.to(dim.si_unit).magnitude)
     return value
+
+
+def magnitude_in(text: str, unit: str) -> float:
+    """Return the magnitude of a quantity text in ``unit`` (any unit of the same dimension).
+
+    Examples
+    --------
+    >>> round(magnitude_in("95.76052 kPa", "lbf/ft**2"), 3)
+    2000.0
+    """
+    q = _parse(text)
+    try:
+        return float(q.to(_parse(f"1 {unit}").units).magnitude)
+    except pint.errors.DimensionalityError:
+        raise UnitError(f"{text!r} is not of the dimension of {unit!r}") from None
 
 
 def format_quantity(

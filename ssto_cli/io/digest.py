@@ -1,11 +1,14 @@
 """Content digests that do not depend on how a case or vehicle is spelled or where it lives.
 
 A digest is the SHA-256 of the canonical JSON (sorted keys, SI values as the schemas hold
-them) of a checked configuration, so ``"2000 lbf/ft**2"`` and ``"95.76052 kPa"`` give the
-same digest while a changed limit gives another. Names and descriptions are left out: they
-label a case or vehicle, they do not change what is computed. ``ssto compare`` uses the
-vehicle digest to tell whether two results flew the same vehicle; ``ssto sweep`` names each
-case's result file by the case digest, so a rerun finds the cases it has already run.
+them) of a checked configuration, so ``"1 g0"`` and ``"9.80665 m/s**2"`` give the same digest
+while a changed limit gives another. Names and descriptions are left out: they label a case
+or vehicle, they do not change what is computed. Values equal to the schema's defaults are
+left out too (a field given at its default value is the same case as the field left out),
+so a field that a later version of the tool adds, with a default, changes no digest.
+``ssto compare`` uses the vehicle digest to tell whether two results flew the same vehicle;
+``ssto sweep`` names each case's result file by the case digest, so a rerun finds the cases
+it has already run.
 """
 
 from __future__ import annotations
@@ -61,5 +64,6 @@ def vehicle_digest(vehicle: Any, case_path: Path | str) -> str:
         if isinstance(vehicle, VehicleFile):
             return f"file:{Path(vehicle.file).name}"
         return "sha256:" + canonical_digest(vehicle)
-    dumped = {k: v for k, v in config.model_dump(mode="json").items() if k not in _LABELS}
+    dumped = {k: v for k, v in config.model_dump(mode="json", exclude_defaults=True).items()
+              if k not in _LABELS}
     return "sha256:" + canonical_digest(dumped)

@@ -1,0 +1,861 @@
+"""``ssto sweep``: many cases from one base case, run in parallel, each through the real CLI.
+
+A sweep file (YAML) names a base case, the command to run and the swept fields::
+
+    base: ../small/quick.yaml          # the base case, relative to the sweep file
+    command: reduce                    # optimize | reduce | guide
+    options: ["--steps", "60"]         # further options of the command (optional)
+    combine: product                   # product (every combination; default) or zip
+    parameters:                        # dotted paths into the case file
+      constraints.dynamic_pressure.limit: ["1500 lbf/ft**2", "2000 lbf/ft**2"]
+      constraints.heating.limit: {from: "300 BTU/ft**2/s", to: "500 BTU/ft**2/s", steps: 3}
+    tie:                               # target: source (set after the parameters)
+      initial.dynamic_pressure: constraints.dynamic_pressure.limit
+    continuation: true                 # optimize: warm start from a solved neighbour
+
+A parameter is a list of values, written as in a case file (``"1500 lbf/ft**2"``, a bare
+number for a dimensionless field), or a range: ``{from: A, to: B, steps: N}`` (N values,
+both ends included) or ``{from: A, to: B, step: S}`` (from A by S while not past B). The ends
+and the step of a range carry units like any case value, in any unit of the same dimension;
+the values are written in the unit of ``from``. A tie copies a field's value (as written)
+into another field after the parameters are set.
+
+Every expanded case is checked with the case schema and resolved (vehicle, initial altitude)
+before anything runs; a bad sweep file raises :class:`ssto_cli.io.cases.CaseError` naming the
+file and the field, and nothing is written.
+
+Each case is written as a resolved case file ``cases/<id>.yaml`` into the sweep directory
+(the vehicle file as an absolute path) and run as ``python -m ssto_cli <command> <case>
+--out results/<id>.h5`` in a subprocess of its own, so that a crash in one case cannot take
+the others with it; its output goes to ``logs/<id>.log``. The exit code gives the case's
+status: 0 ok, 1 failed (result written, marked failed), 2 bad input, anything else crashed.
+``<id>`` is the first 16 hex digits of the case digest: the SHA-256 of the canonical checked
+case (SI values; names, descriptions and values at their defaults left out; the vehicle by
+the digest of its checked configuration; :mod:`ssto_cli.io.digest`) with the command and its
+options. It does not
+depend on file paths or on how a unit is spelt, so a rerun of the sweep finds the cases that
+have a result file and does not run them again (a failed one included: delete its result
+file to run it again).
+
+Cases run on a local pool of ``jobs`` worker slots, each slot driving one subprocess at a
+time, or on a Dask distributed cluster (``scheduler`` address; the workers must see the sweep
+directory at the same path and have ssto-cli installed). For ``optimize`` with continuation,
+each case is started (``--warm-start``) from the result of the nearest case already solved
+(by grid distance: cases are numbered in snake order, so consecutive cases are neighbours);
+a warm-started case that fails is run once more from the automatic starts.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import math
+import os
+import re
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Final
+
+import yaml
+
+from ssto_cli.io.cases import CaseError, parse_case_text, read_yaml_mapping
+from ssto_cli.io.digest import canonical_digest, vehicle_digest
+
+__all__ = [
+    "COMMANDS",
+    "STATUS_BY_EXIT_CODE",
+    "CaseOutcome",
+    "CaseTask",
+    "Sweep",
+    "SweepCase",
+    "expand_range",
+    "load_sweep",
+    "run_case",
+    "run_sweep",
+]
+
+COMMANDS: Final[tuple[str, ...]] = ("optimize", "reduce", "guide")
+"""Commands a sweep can run."""
+
+STATUS_BY_EXIT_CODE: Final[dict[int, str]] = {0: "ok", 1: "failed", 2: "bad-input"}
+"""Status of a case from the exit code of its run; any other code (or a signal) is crashed."""
+
+_RESERVED_OPTIONS: Final[frozenset[str]] = frozenset(
+    {"--out", "-o", "--plot", "--quiet", "-q", "--warm-start", "--help", "-h"}
+)
+_SWEEP_KEYS: Final[tuple[str, ...]] = ("name", "description", "base", "command", "options",
+                                       "combine", "parameters", "tie", "continuation")
+_RANGE_KEYS: Final[frozenset[str]] = frozenset({"from", "to", "steps", "step"})
+_MAX_CASES: Final[int] = 10_000
+_NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+
+
+# --- the sweep file -------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SweepCase:
+    """One expanded case of a sweep.
+
+    Parameters
+    ----------
+    index
+        Position in the sweep (0-based; snake order of the grid).
+    grid
+        Index of each parameter's value (for the neighbour distance).
+    parameters
+        Dotted path -> value as written, of the swept and tied fields.
+    data
+        The resolved case mapping (vehicle file made absolute, name set).
+    digest
+        Hex SHA-256 of the canonical case with the command and options.
+    """
+
+    index: int
+    grid: tuple[int, ...]
+    parameters: dict[str, Any]
+    data: dict[str, Any]
+    digest: str
+
+    @property
+    def id(self) -> str:
+        """The case's file stem: the first 16 hex digits of its digest."""
+        return self.digest[:16]
+
+    def label(self) -> str:
+        """``path=value`` pairs, for messages."""
+        return ", ".join(f"{k}={v}" for k, v in self.parameters.items())
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A checked sweep file and its expanded cases."""
+
+    path: Path
+    name: str
+    base: Path
+    command: str
+    options: tuple[str, ...]
+    combine: str
+    parameters: dict[str, list[Any]]
+    ties: dict[str, str]
+    continuation: bool
+    cases: list[SweepCase]
+
+
+def _problem(path: Path, field_: str, message: str) -> CaseError:
+    return CaseError(path, [(field_, message)])
+
+
+def _schema_problem(dotted: str) -> str | None:
+    """Why ``dotted`` is not a field of a case file, or None if it is one."""
+    from ssto_cli.io.schema import CaseConfig, _model_in
+
+    model: Any = CaseConfig
+    parts = dotted.split(".")
+    for k, part in enumerate(parts):
+        fields = getattr(model, "model_fields", None)
+        where = ".".join(parts[:k])
+        if not fields:
+            return f"{where} has no fields below it"
+        if part not in fields:
+            return (f"unknown path: no field {part!r} in {where or 'a case file'}; expected one "
+                    f"of {', '.join(sorted(fields))}")
+        model = _model_in(fields[part].annotation)
+    if model is not None and model.__name__ != "VehicleFile":
+        return (f"names a section, not a field; expected one of "
+                f"{', '.join(dotted + '.' + f for f in sorted(model.model_fields))}")
+    if model is not None:
+        return "names the vehicle section; sweep vehicle.file instead"
+    return None
+
+
+def _split_number(text: str) -> tuple[float, str] | None:
+    m = _NUMBER.match(text)
+    if not m:
+        return None
+    return float(m.group(1)), m.group(2)
+
+
+def expand_range(spec: dict[str, Any], where: str, path: Path) -> list[Any]:
+    """Values of a range ``{from, to, steps}`` or ``{from, to, step}`` (see the module doc).
+
+    Raises
+    ------
+    CaseError
+        Naming ``path`` and the field ``where`` when the range is not usable.
+    """
+    from ssto_cli.units import UnitError, magnitude_in
+
+    unknown = sorted(set(spec) - _RANGE_KEYS)
+    if unknown:
+        raise _problem(path, f"{where}.{unknown[0]}",
+                       "unknown key of a range; expected from, to and steps or step")
+    if "from" not in spec or "to" not in spec or ("steps" in spec) == ("step" in spec):
+        raise _problem(path, where, "a range needs from, to and one of steps (the number of "
+                       "values) or step; such as {from: '1500 lbf/ft**2', to: '2500 lbf/ft**2', "
+                       "steps: 3}")
+    start, stop = spec["from"], spec["to"]
+    unit = ""
+    if isinstance(start, str):
+        parts = _split_number(start)
+        if parts is None or not parts[1]:
+            raise _problem(path, f"{where}.from", f"expected a number with a unit, such as "
+                           f"'1500 lbf/ft**2', or a bare number; got {start!r}")
+        lo, unit = parts
+        hi = step = None
+        for key in ("to", "step"):
+            if key not in spec:
+                continue
+            try:
+                value = magnitude_in(str(spec[key]), unit)
+            except UnitError as exc:
+                raise _problem(path, f"{where}.{key}", f"{exc}; expected the dimension of from "
+                               f"({start!r})") from None
+            hi, step = (value, step) if key == "to" else (hi, value)
+    else:
+        numbers = [v for v in (start, stop, spec.get("step", 0)) if not isinstance(v, bool)]
+        if len(numbers) < 3 or not all(isinstance(v, int | float) for v in numbers):
+            raise _problem(path, where, "expected from, to (and step) all with units or all bare "
+                           "numbers")
+        lo, hi = float(start), float(stop)
+        step = float(spec["step"]) if "step" in spec else None
+    if "steps" in spec:
+        n = spec["steps"]
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise _problem(path, f"{where}.steps", f"expected a whole number of values, 1 or "
+                           f"more; got {n!r}")
+        values = [lo] if n == 1 else [lo + (hi - lo) * k / (n - 1) for k in range(n)]
+    else:
+        if not (step and math.isfinite(step)) or (hi - lo) * step < 0:
+            raise _problem(path, f"{where}.step", f"expected a step of the sign of to - from; "
+                           f"got {spec['step']!r}")
+        count = int(math.floor((hi - lo) / step * (1 + 1e-12))) + 1
+        if count > _MAX_CASES:
+            raise _problem(path, f"{where}.step", f"{count} values; expected at most {_MAX_CASES}")
+        values = [lo + k * step for k in range(count)]
+    all_int = not unit and all(isinstance(v, int) and not isinstance(v, bool)
+                               for v in (start, stop, spec.get("step", spec.get("steps"))))
+    if all_int:
+        return [round(v) for v in values]
+    if unit:
+        return [f"{v:.12g} {unit}" for v in values]
+    return [float(f"{v:.12g}") for v in values]
+
+
+def _get(data: dict[str, Any], dotted: str) -> Any:
+    node: Any = data
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            raise KeyError(dotted)
+        node = node[part]
+    return node
+
+
+def _set(data: dict[str, Any], dotted: str, value: Any) -> None:
+    parts = dotted.split(".")
+    node = data
+    for part in parts[:-1]:
+        nxt = node.get(part)
+        if not isinstance(nxt, dict):
+            nxt = {}
+            node[part] = nxt
+        node = nxt
+    node[parts[-1]] = copy.deepcopy(value)
+
+
+def _snake(shape: Sequence[int]) -> list[tuple[int, ...]]:
+    """Grid indices in snake order: consecutive entries differ by one step in one index."""
+    if not shape:
+        return [()]
+    inner = _snake(shape[1:])
+    out: list[tuple[int, ...]] = []
+    for i in range(shape[0]):
+        out += [(i, *s) for s in (inner if i % 2 == 0 else inner[::-1])]
+    return out
+
+
+def _command_options(command: str, options: list[str], path: Path) -> None:
+    """Check the extra options against the command's own parser (exit-2 problems up front)."""
+    import typer
+
+    from ssto_cli.cli import app
+
+    commands = getattr(typer.main.get_command(app), "commands", {})
+    cmd = commands.get(command)
+    if cmd is None:
+        raise _problem(path, "command", f"ssto {command} is not available in this version; "
+                       f"expected one of {', '.join(sorted(commands))}")
+    reserved = [o for o in options if o.split("=", 1)[0] in _RESERVED_OPTIONS]
+    if reserved:
+        raise _problem(path, "options", f"{reserved[0]} is set by the sweep itself; expected "
+                       "only the command's other options")
+    try:
+        cmd.make_context(command, ["case.yaml", *options], resilient_parsing=False)
+    except Exception as exc:  # the parser's usage errors (Typer ships its own click)
+        if not hasattr(exc, "format_message"):
+            raise
+        raise _problem(path, "options", f"ssto {command} does not accept them: "
+                       f"{exc.format_message()}") from None
+
+
+def load_sweep(path: Path | str) -> Sweep:
+    """Read a sweep file, expand its cases and check every one of them.
+
+    Raises
+    ------
+    CaseError
+        Naming the sweep file (or the base case file) and the field: an unknown key or path,
+        an empty list, lists of different lengths under ``combine: zip``, a bad range or tie,
+        options the command does not accept, or an expanded case that does not validate.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise _problem(path, "", "no such file; expected a sweep file (YAML)")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise _problem(path, "", f"cannot be read ({exc})") from None
+    data = read_yaml_mapping(text, path)
+    for key in data:
+        if key not in _SWEEP_KEYS:
+            raise _problem(path, key, f"unknown key; expected one of {', '.join(_SWEEP_KEYS)}")
+    for key in ("base", "command", "parameters"):
+        if key not in data:
+            raise _problem(path, key, "required key is missing")
+    command = data["command"]
+    if command not in COMMANDS:
+        raise _problem(path, "command", f"expected one of {', '.join(COMMANDS)}; got {command!r}")
+    combine = data.get("combine", "product")
+    if combine not in ("product", "zip"):
+        raise _problem(path, "combine", f"expected product or zip; got {combine!r}")
+    options = data.get("options", [])
+    if not isinstance(options, list) or not all(isinstance(o, str | int | float) for o in options):
+        raise _problem(path, "options", "expected a list of option words, such as "
+                       "['--order', '1']")
+    options = [str(o) for o in options]
+    continuation = data.get("continuation", True)
+    if not isinstance(continuation, bool):
+        raise _problem(path, "continuation", f"expected true or false; got {continuation!r}")
+    name = data.get("name", path.stem)
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]{0,40}", name):
+        raise _problem(path, "name", "expected a short name of letters, digits, '.', '_', '-'")
+    if not isinstance(data["base"], str):
+        raise _problem(path, "base", "expected the path of the base case file")
+    base = (path.parent / data["base"]).resolve()
+    if not base.is_file():
+        raise _problem(path, "base", f"the base case {base} does not exist; expected a case file "
+                       "relative to the sweep file's directory")
+    _command_options(command, options, path)
+    base_text = base.read_text(encoding="utf-8")
+    base_data = read_yaml_mapping(base_text, base)
+    parse_case_text(base_text, base)  # the base case itself must be good
+
+    raw = data["parameters"]
+    if not isinstance(raw, dict) or not raw:
+        raise _problem(path, "parameters", "expected a mapping of dotted field paths to lists "
+                       "or ranges, with at least one entry")
+    parameters: dict[str, list[Any]] = {}
+    for dotted, spec in raw.items():
+        where = f"parameters.{dotted}"
+        why = _schema_problem(str(dotted))
+        if why:
+            raise _problem(path, where, why)
+        if isinstance(spec, dict):
+            values = expand_range(spec, where, path)
+        elif isinstance(spec, list):
+            values = list(spec)
+        else:
+            raise _problem(path, where, f"expected a list of values or a range "
+                           f"{{from, to, steps}}; got {spec!r}")
+        if not values:
+            raise _problem(path, where, "the list is empty; expected at least one value")
+        parameters[str(dotted)] = values
+    ties = data.get("tie", {}) or {}
+    if not isinstance(ties, dict):
+        raise _problem(path, "tie", "expected a mapping of target field: source field")
+    for target, source in ties.items():
+        where = f"tie.{target}"
+        for dotted in (str(target), str(source)):
+            why = _schema_problem(dotted)
+            if why:
+                raise _problem(path, where, f"{dotted}: {why}")
+        if target in parameters:
+            raise _problem(path, where, "the field is also swept; expected either a parameter or "
+                           "a tie")
+        if source in ties:
+            raise _problem(path, where, f"its source {source} is itself tied; expected a "
+                           "parameter or a field of the base case")
+        if source not in parameters:
+            try:
+                _get(base_data, str(source))
+            except KeyError:
+                raise _problem(path, where, f"its source {source} is neither swept nor set in "
+                               f"the base case {base.name}") from None
+    names = list(parameters)
+    lengths = [len(parameters[n]) for n in names]
+    if combine == "zip":
+        if len(set(lengths)) > 1:
+            raise _problem(path, "parameters", "combine: zip needs lists of one length; got "
+                           + ", ".join(f"{n}: {k}" for n, k in zip(names, lengths, strict=True)))
+        grid = [(i,) * len(names) for i in range(lengths[0])]
+    else:
+        grid = _snake(lengths)
+    if len(grid) > _MAX_CASES:
+        raise _problem(path, "parameters", f"{len(grid)} cases; expected at most {_MAX_CASES}")
+
+    cases: list[SweepCase] = []
+    seen: dict[str, int] = {}
+    for index, idx in enumerate(grid):
+        case_data = copy.deepcopy(base_data)
+        chosen = {n: parameters[n][i] for n, i in zip(names, idx, strict=True)}
+        for n, v in chosen.items():
+            _set(case_data, n, v)
+        for target, source in ties.items():
+            value = _get(case_data, str(source))
+            _set(case_data, str(target), value)
+            chosen[str(target)] = value
+        vehicle = case_data.get("vehicle")
+        if isinstance(vehicle, dict) and isinstance(vehicle.get("file"), str):
+            vehicle["file"] = str((base.parent / vehicle["file"]).resolve())
+        case_data["name"] = f"{name}-{index + 1}"
+        label = ", ".join(f"{k}={v}" for k, v in chosen.items())
+        try:
+            config, _ = parse_case_text(yaml.safe_dump(case_data, sort_keys=False), path)
+        except CaseError as exc:
+            raise CaseError(path, [(f"case {index + 1} ({label}): {f}" if f else
+                                    f"case {index + 1} ({label})", m)
+                                   for f, m in exc.problems]) from None
+        dumped = config.model_dump(mode="json", exclude_defaults=True)
+        for key in ("name", "description"):
+            dumped.pop(key, None)
+        dumped["vehicle"] = vehicle_digest(config.vehicle, path)
+        digest = canonical_digest({"command": command, "options": options, "case": dumped})
+        if digest in seen:
+            raise _problem(path, "parameters", f"cases {seen[digest] + 1} and {index + 1} are "
+                           f"the same case ({label}); expected distinct values")
+        seen[digest] = index
+        case_data["name"] = f"{name}-{digest[:12]}"
+        cases.append(SweepCase(index, tuple(idx), chosen, case_data, digest))
+    return Sweep(path, name, base, command, tuple(options), combine, parameters,
+                 {str(k): str(v) for k, v in ties.items()}, continuation, cases)
+
+
+# --- running one case -----------------------------------------------------------------------
+@dataclass(frozen=True)
+class CaseTask:
+    """What a worker needs to run one case: the command line and where its output goes."""
+
+    case_id: str
+    argv: tuple[str, ...]
+    log: str
+    result: str
+    warm_start: str = ""
+
+
+@dataclass(frozen=True)
+class CaseOutcome:
+    """How one run of a case ended."""
+
+    case_id: str
+    status: str
+    exit_code: int
+    wall_time_s: float
+    warm_start: str = ""
+    tail: str = ""
+
+
+_RUNNING: set[subprocess.Popen] = set()
+_RUNNING_LOCK = threading.Lock()
+
+
+def run_case(task: CaseTask) -> CaseOutcome:
+    """Run one case's command line in a subprocess; the exit code gives the status.
+
+    Output (stdout and stderr) goes to ``task.log``. Runs on a local worker thread or on a
+    Dask worker; never raises for a failing case.
+    """
+    t0 = time.perf_counter()
+    try:
+        with open(task.log, "w", encoding="utf-8") as log:
+            proc = subprocess.Popen(task.argv, stdout=log, stderr=subprocess.STDOUT,
+                                    stdin=subprocess.DEVNULL)
+            with _RUNNING_LOCK:
+                _RUNNING.add(proc)
+            try:
+                code = proc.wait()
+            finally:
+                with _RUNNING_LOCK:
+                    _RUNNING.discard(proc)
+    except OSError as exc:
+        return CaseOutcome(task.case_id, "crashed", -1, time.perf_counter() - t0,
+                           task.warm_start, f"could not start: {exc}")
+    status = STATUS_BY_EXIT_CODE.get(code, "crashed")
+    tail = ""
+    if status != "ok":
+        with contextlib.suppress(OSError):
+            lines = Path(task.log).read_text(encoding="utf-8", errors="replace").splitlines()
+            tail = " | ".join(line.strip() for line in lines[-3:] if line.strip())
+        if code < 0:
+            tail = f"killed by signal {-code}" + (f"; {tail}" if tail else "")
+    return CaseOutcome(task.case_id, status, code, time.perf_counter() - t0, task.warm_start,
+                       tail)
+
+
+def stop_running_cases() -> int:
+    """Terminate the case subprocesses of this process (on an interrupt); how many."""
+    with _RUNNING_LOCK:
+        procs = list(_RUNNING)
+    for proc in procs:
+        with contextlib.suppress(OSError):
+            proc.terminate()
+    for proc in procs:
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            proc.wait(timeout=10)
+    return len(procs)
+
+
+# --- pools ----------------------------------------------------------------------------------
+class _LocalPool:
+    """``jobs`` worker threads, each driving one case subprocess at a time."""
+
+    def __init__(self, jobs: int) -> None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        self.slots = jobs
+        self.description = f"local pool of {jobs} worker{'s' if jobs != 1 else ''}"
+        self._pool = ThreadPoolExecutor(max_workers=jobs)
+
+    def submit(self, task: CaseTask) -> Any:
+        return self._pool.submit(run_case, task)
+
+    def wait_any(self, futures: Iterable[Any]) -> set[Any]:
+        from concurrent.futures import FIRST_COMPLETED, wait
+
+        return set(wait(list(futures), return_when=FIRST_COMPLETED).done)
+
+    def cancel(self, futures: Iterable[Any]) -> None:
+        for f in futures:
+            f.cancel()
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=False, cancel_futures=True)
+
+
+class _DaskPool:
+    """The cases as tasks on a Dask distributed cluster."""
+
+    def __init__(self, address: str, jobs: int | None) -> None:
+        from distributed import Client
+
+        self._client = Client(address)  # timeout: distributed.comm.timeouts.connect
+        threads = sum(self._client.nthreads().values()) or 1
+        self.slots = jobs or threads
+        self.description = f"Dask scheduler {address} ({threads} worker threads)"
+
+    def submit(self, task: CaseTask) -> Any:
+        return self._client.submit(run_case, task, pure=False, key=f"ssto-case-{task.case_id}-"
+                                   f"{time.monotonic_ns()}")
+
+    def wait_any(self, futures: Iterable[Any]) -> set[Any]:
+        from distributed import wait
+
+        return set(wait(list(futures), return_when="FIRST_COMPLETED").done)
+
+    def cancel(self, futures: Iterable[Any]) -> None:
+        self._client.cancel(list(futures))
+
+    def close(self) -> None:
+        self._client.close()
+
+
+def open_pool(jobs: int | None, scheduler: str | None) -> Any:
+    """A local pool, or a client of the Dask scheduler at ``scheduler``.
+
+    Raises
+    ------
+    RuntimeError
+        When ``scheduler`` is given but dask.distributed is not installed, or the scheduler
+        does not answer.
+    """
+    if scheduler is None:
+        return _LocalPool(jobs or os.cpu_count() or 1)
+    try:
+        import distributed  # noqa: F401 - only to tell whether it is installed
+    except ImportError:
+        raise RuntimeError("--scheduler needs dask.distributed, which is not installed; install "
+                           "it with: pip install 'ssto-cli[cluster]'") from None
+    try:
+        return _DaskPool(scheduler, jobs)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise RuntimeError(f"cannot connect to the Dask scheduler at {scheduler} ({exc})") from None
+
+
+# --- the sweep ------------------------------------------------------------------------------
+@dataclass
+class CaseRow:
+    """The summary line of one case (see :func:`summary_columns`)."""
+
+    case: SweepCase
+    status: str = "pending"
+    exit_code: int | None = None
+    reused: bool = False
+    start: str = ""
+    wall_time_s: float = math.nan
+    message: str = ""
+    figures: dict[str, Any] = field(default_factory=dict)
+
+
+def _grid_distance(a: SweepCase, b: SweepCase) -> int:
+    return sum(abs(i - j) for i, j in zip(a.grid, b.grid, strict=True))
+
+
+def _read_figures(result_path: Path) -> tuple[bool, str, dict[str, Any]] | None:
+    from ssto_cli.io.results import ResultFileError, read_result, summary_json
+
+    try:
+        result = read_result(result_path)
+    except ResultFileError:
+        return None
+    doc = summary_json(result)
+    figures = {k: v for k, v in doc.items()
+               if isinstance(v, int | float) and not isinstance(v, bool)}
+    figures["wall_time_s"] = doc.get("wall_time_s")
+    return bool(result.success), str(result.message), figures
+
+
+@dataclass
+class SweepReport:
+    """What :func:`run_sweep` did."""
+
+    rows: list[CaseRow]
+    directory: Path
+    pool: str
+    interrupted: bool = False
+
+    def count(self, status: str) -> int:
+        """Number of cases with ``status``."""
+        return sum(1 for r in self.rows if r.status == status)
+
+    @property
+    def exit_code(self) -> int:
+        """0 if every case is ok, 1 if any is not."""
+        return 0 if all(r.status == "ok" for r in self.rows) else 1
+
+
+def _argv(sweep: Sweep, case_file: Path, result: Path, warm: Path | None) -> tuple[str, ...]:
+    argv = [sys.executable, "-m", "ssto_cli", sweep.command, str(case_file), "--out",
+            str(result), "--quiet", *sweep.options]
+    if warm is not None:
+        argv += ["--warm-start", str(warm)]
+    return tuple(argv)
+
+
+def run_sweep(
+    sweep: Sweep,
+    directory: Path,
+    *,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    continuation: bool | None = None,
+    on_event: Callable[[str, CaseRow], None] | None = None,
+    pool: Any = None,
+) -> SweepReport:
+    """Run the cases of ``sweep`` that have no result in ``directory`` yet.
+
+    Parameters
+    ----------
+    sweep
+        The checked sweep (:func:`load_sweep`).
+    directory
+        The sweep directory (``cases/``, ``results/``, ``logs/`` and the summaries).
+    jobs
+        Local worker slots (default: the number of CPUs), or cases in flight on Dask
+        (default: the cluster's worker threads).
+    scheduler
+        Address of a Dask scheduler; None for the local pool.
+    continuation
+        Override the sweep file's ``continuation`` (optimize warm starts).
+    on_event
+        Called with ``("start" | "done" | "reused", row)`` as cases start and end.
+    pool
+        A pool to use instead of opening one (for tests and benchmarks).
+
+    Returns
+    -------
+    SweepReport
+        A row per case; ``interrupted`` if a KeyboardInterrupt stopped the sweep (the cases
+        still running were terminated; finished results stay).
+    """
+    for sub in ("cases", "results", "logs"):
+        (directory / sub).mkdir(parents=True, exist_ok=True)
+    warm_starts = (sweep.continuation if continuation is None else continuation) and (
+        sweep.command == "optimize")
+    rows = [CaseRow(c) for c in sweep.cases]
+    notify = on_event or (lambda _kind, _row: None)
+    todo: list[CaseRow] = []
+    for row in rows:
+        c = row.case
+        header = (f"# case {c.index + 1} of the sweep {sweep.path} ({c.label()}), resolved; "
+                  f"digest {c.digest}\n")
+        case_file = directory / "cases" / f"{c.id}.yaml"
+        case_file.write_text(header + yaml.safe_dump(c.data, sort_keys=False), encoding="utf-8")
+        found = _read_figures(directory / "results" / f"{c.id}.h5")
+        if found is None:
+            todo.append(row)
+            continue
+        success, message, figures = found
+        row.status, row.reused, row.message, row.figures = (
+            "ok" if success else "failed", True, message, figures)
+        row.exit_code = 0 if success else 1
+        row.wall_time_s = float(figures.get("wall_time_s") or math.nan)
+        row.start = "earlier run"
+        notify("reused", row)
+    own_pool = pool is None
+    if own_pool:
+        pool = open_pool(jobs, scheduler)
+    report = SweepReport(rows, directory, pool.description)
+    by_id = {r.case.id: r for r in rows}
+    running: dict[Any, CaseRow] = {}
+    retried: set[str] = set()
+
+    def submit(row: CaseRow, warm_from: CaseRow | None) -> None:
+        c = row.case
+        warm = directory / "results" / f"{warm_from.case.id}.h5" if warm_from else None
+        task = CaseTask(c.id, _argv(sweep, directory / "cases" / f"{c.id}.yaml",
+                                    directory / "results" / f"{c.id}.h5", warm),
+                        str(directory / "logs" / f"{c.id}.log"),
+                        str(directory / "results" / f"{c.id}.h5"),
+                        warm_from.case.id if warm_from else "")
+        row.status = "running"
+        row.start = f"warm start from {warm_from.case.id}" if warm_from else (
+            "cold (after a failed warm start)" if c.id in retried else "cold")
+        running[pool.submit(task)] = row
+        notify("start", row)
+
+    def neighbour(row: CaseRow) -> CaseRow | None:
+        if not warm_starts or row.case.id in retried:
+            return None
+        solved = [r for r in rows if r.status == "ok"]
+        if not solved:
+            return None
+        return min(solved, key=lambda r: (_grid_distance(r.case, row.case), -r.case.index))
+
+    queue = list(todo)
+    try:
+        while queue or running:
+            while queue and len(running) < pool.slots:
+                row = queue.pop(0)
+                submit(row, neighbour(row))
+            for fut in pool.wait_any(running):
+                row = running.pop(fut)
+                try:
+                    outcome: CaseOutcome = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a worker lost: the case crashed
+                    outcome = CaseOutcome(row.case.id, "crashed", -1, math.nan, "",
+                                          f"the worker failed: {exc}")
+                row = by_id[outcome.case_id]
+                if outcome.status == "failed" and outcome.warm_start and \
+                        row.case.id not in retried:
+                    retried.add(row.case.id)
+                    queue.insert(0, row)
+                    row.message = f"failed from the warm start {outcome.warm_start}; rerun cold"
+                    continue
+                row.status, row.exit_code = outcome.status, outcome.exit_code
+                row.wall_time_s = outcome.wall_time_s
+                found = _read_figures(directory / "results" / f"{row.case.id}.h5")
+                if found is not None:
+                    _, row.message, row.figures = found
+                else:
+                    row.message = outcome.tail or f"exit code {outcome.exit_code}, no result"
+                notify("done", row)
+    except KeyboardInterrupt:
+        report.interrupted = True
+        pool.cancel(running)
+        stop_running_cases()
+        for row in running.values():
+            row.status, row.message = "interrupted", "stopped by an interrupt"
+        for row in queue:
+            row.status = "not run"
+    finally:
+        if own_pool:
+            pool.close()
+    return report
+
+
+# --- summaries ------------------------------------------------------------------------------
+_FIXED: Final[tuple[str, ...]] = ("index", "id", "status", "exit_code", "reused", "start",
+                                  "run_wall_time_s")
+_FIRST_FIGURES: Final[tuple[str, ...]] = (
+    "fuel_to_mach21_kg", "mass_in_orbit_kg", "max_dynamic_pressure_pa", "max_heating_w_m2",
+    "max_axial_load_g", "max_normal_load_g", "ipopt_iterations", "wall_time_s")
+
+
+def summary_columns(report: SweepReport, sweep: Sweep) -> list[str]:
+    """Columns of the summary: case facts, parameters, key figures, result file, message."""
+    figures: list[str] = list(_FIRST_FIGURES)
+    for row in report.rows:
+        figures += [k for k in row.figures if k not in figures]
+    params = list(sweep.parameters) + list(sweep.ties)
+    return [*_FIXED, *params, *figures, "result", "message"]
+
+
+def summary_table(report: SweepReport, sweep: Sweep) -> tuple[list[str], list[list[Any]]]:
+    """Header and rows of the summary (None where a figure is not defined)."""
+    header = summary_columns(report, sweep)
+    n_fixed, n_params = len(_FIXED), len(sweep.parameters) + len(sweep.ties)
+    out = []
+    for row in report.rows:
+        c = row.case
+        values: list[Any] = [c.index + 1, c.id, row.status, row.exit_code, row.reused, row.start,
+                             None if math.isnan(row.wall_time_s) else row.wall_time_s]
+        values += [c.parameters.get(p) for p in header[n_fixed:n_fixed + n_params]]
+        values += [row.figures.get(k) for k in header[n_fixed + n_params:-2]]
+        result = report.directory / "results" / f"{c.id}.h5"
+        values += [str(result.relative_to(report.directory)) if result.exists() else "",
+                   row.message]
+        out.append(values)
+    return header, out
+
+
+def write_summaries(report: SweepReport, sweep: Sweep) -> tuple[Path, Path]:
+    """Write ``summary.csv`` and ``summary.h5`` into the sweep directory (atomically)."""
+    import csv
+
+    import h5py
+    import numpy as np
+
+    header, rows = summary_table(report, sweep)
+    csv_path = report.directory / "summary.csv"
+    tmp = csv_path.with_name(f".{csv_path.name}.tmp-{os.getpid()}")
+    with open(tmp, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        writer.writerows([["" if v is None else v for v in r] for r in rows])
+    os.replace(tmp, csv_path)
+
+    h5_path = report.directory / "summary.h5"
+    tmp = h5_path.with_name(f".{h5_path.name}.tmp-{os.getpid()}")
+    from ssto_cli import __version__
+
+    with h5py.File(tmp, "w") as h5:
+        h5.attrs.update({"kind": "sweep", "sweep_file": str(sweep.path), "base": str(sweep.base),
+                         "command": sweep.command, "options": " ".join(sweep.options),
+                         "combine": sweep.combine, "package_version": __version__,
+                         "pool": report.pool, "interrupted": bool(report.interrupted)})
+        group = h5.create_group("cases")
+        for k, name in enumerate(header):
+            column = [r[k] for r in rows]
+            numeric = all(v is None or (isinstance(v, int | float) and not isinstance(v, bool))
+                          for v in column) and any(v is not None for v in column)
+            if numeric:
+                group.create_dataset(name, data=np.array(
+                    [np.nan if v is None else float(v) for v in column], dtype=np.float64))
+            else:
+                group.create_dataset(name, data=["" if v is None else str(v) for v in column],
+                                     dtype=h5py.string_dtype())
+    os.replace(tmp, h5_path)
+    return csv_path, h5_path
