@@ -562,6 +562,120 @@ def reduce(
 
 # --- compare and sweep ----------------------------------------------------------------------
 @app.command()
+def guide(
+    case: Annotated[Path, typer.Argument(metavar="CASE.yaml", show_default=False,
+                                         help="The case file.")],
+    out: Annotated[Path | None, typer.Option("--out", "-o", metavar="RESULT.h5",
+                                             help="Result file (default: under runs/).")] = None,
+    plot: Annotated[Path | None, typer.Option("--plot", metavar="DIR", help=_PLOT_HELP)] = None,
+    steps: Annotated[int, typer.Option("--steps", min=10, max=5000,
+                                       help="Energy steps of the slow trajectory the guidance "
+                                            "follows.")] = 240,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q",
+                                        help="No progress or tables.")] = False,
+) -> None:
+    """Fly the full model (Eq. 1) in closed loop under the guidance law (Eqs. 20, 24-32).
+
+    The case's guidance section chooses the law. composite: the slow control of the
+    reduced-order solution (slow manifold of order guidance.manifold_order) plus a
+    feedback-linearized fast controller (Eq. 27) on guidance.output (altitude,
+    dynamic_pressure, heating, axial_load, or active: the slow solution's active limit).
+    tracker: the active limit of the slow solution picks its controller, whose reference is
+    the limit; full air-breathing thrust, ramjet to scramjet where their thrusts are equal.
+    The law runs at guidance.update_rate (sample and hold, or continuous) until Mach
+    target.final_mach. Exit 1 (result written, marked failed) if the flight ends otherwise:
+    propellant exhausted, altitude out of bounds, or alpha saturated longer than
+    guidance.saturation_timeout (an unstable or overdriven loop).
+
+    Example: ssto guide configs/paper-tracker.yaml --out runs/tracker.h5 --plot runs/tracker
+    """
+    loaded = load_case_or_exit(case)
+    plot_dir = _plot_dir(plot)
+    from ssto_cli.atmosphere import standard_atmosphere
+    from ssto_cli.dynamics import AscentModel
+    from ssto_cli.io.results import CaseRecord, Result, Scalar, Stopwatch, trajectory_key_figures
+    from ssto_cli.simulate import GUIDE_UNITS
+    from ssto_cli.simulate import guide as fly_guided
+
+    clock = Stopwatch()
+    c = loaded.case
+    g = c.guidance
+    model = AscentModel(c.vehicle, standard_atmosphere())
+    what = (f"composite law, output {g.output}" if g.law == "composite"
+            else "constraint tracker")
+    info(f"guide {case}: {what}, slow manifold of order {g.manifold_order}, "
+         f"{g.update} at {g.update_rate:g} Hz", quiet=quiet)
+    next_report = [0.0]
+
+    def progress(stage: str, value: tuple) -> None:
+        if stage == "manifold":
+            k, n = value
+            if k % max(1, n // 4) == 0:
+                info(f"  slow manifold: step {k}/{n}", quiet=quiet)
+        elif value[0] >= next_report[0]:
+            info(f"  flight: t = {value[0]:.0f} s, M {value[1]:.2f}", quiet=quiet)
+            next_report[0] += 100.0
+
+    try:
+        outcome = fly_guided(c, model, steps=steps, progress=progress)
+    except ValueError as exc:
+        result = Result("guide", False, str(exc), {}, {}, CaseRecord.from_loaded(loaded),
+                        clock.provenance(), status="No_Slow_Manifold")
+        write_result_and_exit(result, out, case_name=loaded.name, quiet=quiet)
+    f = outcome.flight
+    arrays = _arrays_to_series(outcome.arrays, GUIDE_UNITS)
+    summary: dict = dict(trajectory_key_figures(arrays, c.target.final_mach))
+    units = {"dynamic_pressure": "Pa", "axial_load": "g0", "normal_load": "g0",
+             "heating": "W/m**2"}
+    cons = outcome.constraints
+    summary["max_overshoot"] = {
+        k: Scalar(v["max_overshoot"], "1", f"largest relative overshoot above the {k} limit")
+        for k, v in cons.items()}
+    summary["time_over_limit_s"] = {
+        k: Scalar(v["time_over_limit_s"], "s", f"time above the {k} limit")
+        for k, v in cons.items()}
+    summary["limit"] = {k: Scalar(v["limit"], units[k], f"the {k} limit") for k, v in cons.items()}
+    tr = outcome.tracking
+    a = outcome.arrays
+    switches = "; ".join(f"{w} at M {m:.2f}" for _, m, w in f.switches)
+    summary.update(
+        law=Scalar(g.law, "", "guidance law"),
+        output=Scalar(g.output if g.law == "composite" else "active limit", "",
+                      "distinguished output of the fast controller"),
+        manifold_order=Scalar(g.manifold_order, "1", "slow-manifold order"),
+        update=Scalar(f"{g.update} at {g.update_rate:g} Hz", "", "guidance updates"),
+        end=Scalar(f.end, "", "what ended the flight"),
+        time_to_final_mach_s=Scalar(float(a["time"][-1]) if f.success else float("nan"), "s",
+                                    "time to the final Mach number"),
+        updates=Scalar(f.updates, "1", "guidance updates"),
+        rhs_evaluations=Scalar(f.rhs_evaluations, "1", "evaluations of Eq. (1)"),
+        flight_wall_time_s=Scalar(f.wall_time_s, "s", "wall time of the flight alone"),
+        manifold_wall_time_s=Scalar(outcome.manifold_time_s, "s",
+                                    "wall time of the slow trajectory"),
+        saturation_time_s=Scalar(f.saturation_time_s, "s", "time with alpha saturated"),
+        longest_saturation_s=Scalar(f.longest_saturation_s, "s",
+                                    "longest stretch with alpha saturated"),
+        rms_altitude_error_m=Scalar(tr["rms_altitude_error_m"], "m",
+                                    "RMS altitude difference from the slow manifold"),
+        max_altitude_error_m=Scalar(tr["max_altitude_error_m"], "m",
+                                    "largest altitude difference from the slow manifold"),
+        rms_altitude_error_settled_m=Scalar(
+            tr["rms_altitude_error_settled_m"], "m",
+            f"RMS altitude difference after {tr['settling_time_s']:.0f} s"),
+        rms_output_error_settled=Scalar(
+            tr["rms_output_error_settled"], "1",
+            "RMS relative error of the controller output against its reference after the "
+            "transient"),
+        switches=Scalar(switches, "", "controller and engine-mode changes"),
+    )
+    result = Result("guide", f.success, f.message, arrays, summary,
+                    CaseRecord.from_loaded(loaded),
+                    clock.provenance(extra={"steps": steps}), status=f.end)
+    _finish_run(result, out, loaded, plot_dir, (f"{c.name} (guided)", outcome.arrays),
+                f"Guided flight: {c.name}", quiet)
+
+
+@app.command()
 def compare(
     result_files: Annotated[list[Path], typer.Argument(
         metavar="RESULT.h5...", show_default=False,
