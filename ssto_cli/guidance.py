@@ -19,8 +19,10 @@ controller of the slow solution's active limit (altitude where none is active).
 Constraint tracker (``law: tracker``): the active limit of the slow solution picks the
 controller and its reference is the limit itself (q_max, the level axial load limit, Q_max);
 the air-breather at full throttle, rocket off; the ramjet-to-scramjet switch where their
-maximum thrusts are equal. Where the slow solution has no limit active the tracker keeps the
-controller it has.
+maximum thrusts are equal. Where the slow solution has no limit active (between its arcs) the
+tracker takes the limit the flown state is nearest to (largest value/limit, with the level
+axial load for the axial limit): on the q line a rising axial load takes over when it
+reaches its limit, not when the slow solution's next arc begins.
 
 No chattering: the supervisor takes a new controller only after the slow solution has asked
 for it for ``switch_dwell`` seconds without a break, and the tracker's engine mode only moves
@@ -119,16 +121,36 @@ class Guidance:
         return self.case.guidance.law
 
     # --- supervisor ---------------------------------------------------------------------------
-    def _wanted_controller(self, slow: SlowPoint) -> str | None:
+    def _nearest_limit(self, state: tuple[float, float, float, float]) -> str | None:
+        """The enabled tracked limit the state is closest to (largest value / limit)."""
+        v, _, r, m = state
+        energy = float(self.model.specific_energy(v, r))
+        mode = self._mode if self._mode is not None else 0
+        best, name = -math.inf, None
+        for k in ("dynamic_pressure", "axial_load", "heating"):
+            c = self.case.constraints.by_name(k)
+            if not c.enabled:
+                continue
+            ratio = self.outputs.evaluate(k, r, energy, m, mode).value / c.limit
+            if ratio > best:
+                best, name = ratio, k
+        return name
+
+    def _wanted_controller(self, slow: SlowPoint,
+                           state: tuple[float, float, float, float]) -> str | None:
         g = self.case.guidance
         if self.law == "composite" and g.output != "active":
             return g.output
         if slow.active in _TRACKED:
             return slow.active
-        return "altitude" if self.law == "composite" else None
+        if self.law == "composite":
+            return "altitude"
+        # tracker, between the slow solution's arcs: the limit the state is nearest to
+        return self._nearest_limit(state)
 
-    def _select(self, t: float, slow: SlowPoint) -> str:
-        wanted = self._wanted_controller(slow)
+    def _select(self, t: float, slow: SlowPoint, state: tuple[float, float, float, float]
+                ) -> str:
+        wanted = self._wanted_controller(slow, state)
         if self._controller is None:  # first update: take it at once
             self._controller = wanted or "dynamic_pressure"
             return self._controller
@@ -157,9 +179,10 @@ class Guidance:
         """The supervisor at an update: controller, engine mode and throttles."""
         v, _, r, m = state
         slow = self.manifold(float(self.model.specific_energy(v, r)), m)
-        controller = self._select(t, slow)
         if self.law == "tracker":
-            return Decision(controller, self._tracker_mode(v, r), 1.0, 0.0)
+            mode = self._tracker_mode(v, r)
+            return Decision(self._select(t, slow, state), mode, 1.0, 0.0)
+        controller = self._select(t, slow, state)
         return Decision(controller, slow.mode, slow.eta_ab, slow.eta_r)
 
     # --- fast law -----------------------------------------------------------------------------

@@ -13,6 +13,7 @@ tests); r_s = r_o and L_s = L_o (the paper shows r_1 = L_1 = 0).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -93,7 +94,8 @@ def reduced_trajectory(
 ) -> ReducedTrajectory:
     """March the slow manifold from the case's initial energy and mass.
 
-    The energy grid runs from the initial E to that of 1.25 x ``target.final_mach`` at 50 km,
+    The energy grid runs from the initial E to that of 1.25 x ``target.final_mach`` at 50 km
+    in steps uniform in speed,
     and the march stops earlier where the air-breather stops paying (the rocket alone gives
     the larger Eq. 21: the terminal climb of the full-order problem begins there), or where
     no feasible slow control exists. ``success`` requires the final Mach number reached.
@@ -103,7 +105,14 @@ def reduced_trajectory(
     e0 = float(model.specific_energy(ic.velocity, re + ic.altitude))
     v_end = 1.25 * case.target.final_mach * float(model.atmosphere.speed_of_sound(50e3))
     e1 = float(model.specific_energy(v_end, re + 50e3))
-    energies = np.linspace(e0, e1, steps + 1)
+    # steps uniform in the speed at a fixed radius (E = V^2/2 - mu/r): about 0.1 Mach each
+    # with 240 steps; steps uniform in E would be 0.4 Mach long near M 4, too coarse for the
+    # corner between the q and the axial-load arcs
+    r_ref = re + 30e3
+    speeds = np.linspace(math.sqrt(2.0 * (e0 + model.mu / r_ref)),
+                         math.sqrt(2.0 * (e1 + model.mu / r_ref)), steps + 1)
+    energies = 0.5 * speeds**2 - model.mu / r_ref
+    energies[0], energies[-1] = e0, e1
     rng = (0.5 * ic.altitude, case.target.atmosphere_edge)
 
     def search(e: float, m: float) -> SlowControl:

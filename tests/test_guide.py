@@ -12,6 +12,7 @@ import pytest
 from typer.testing import CliRunner
 
 from ssto_cli.cli import app
+from ssto_cli.fast import OutputModels
 from ssto_cli.guidance import Guidance
 from ssto_cli.io.cases import load_case
 from ssto_cli.io.results import read_result
@@ -117,22 +118,41 @@ def _tracker(paper_case, paper_model, edges, dwell=1.0):
                     _FakeManifold(edges))
 
 
-def test_supervisor_switches_only_after_the_dwell_and_holds_through_gaps(paper_case,
-                                                                        paper_model):
+def _state(model, energy, h=20e3, mass=1e5):
+    r = model.earth_radius + h
+    return (math.sqrt(2 * (energy + model.mu / r)), 0.0, r, mass)
+
+
+def test_supervisor_switches_only_after_the_dwell(paper_case, paper_model):
     m = paper_model
-    r = m.earth_radius + 20e3
+    e0 = float(m.specific_energy(1500.0, m.earth_radius + 20e3))
+    # the slow solution asks for q below e0 + 1e5 and between e0 + 2e5 and e0 + 3e5
+    edges = [(e0 + 1e5, "axial_load"), (e0 + 2e5, "dynamic_pressure"), (e0 + 3e5, "axial_load")]
+    law = _tracker(paper_case, paper_model, edges)
+    seq = [(0.0, e0), (0.5, e0 + 1.5e5), (1.0, e0 + 2.5e5), (1.5, e0 + 3.5e5),
+           (2.0, e0 + 3.5e5), (2.5, e0 + 3.5e5)]
+    got = [law.decide(t, _state(m, e)).controller for t, e in seq]
+    # a one-update blip to the axial limit is ignored; the axial controller is taken once the
+    # slow solution has asked for it for 1 s without a break
+    assert got == ["dynamic_pressure"] * 5 + ["axial_load"]
 
-    def state(energy):
-        return (math.sqrt(2 * (energy + m.mu / r)), 0.0, r, 1e5)
 
-    e0 = float(m.specific_energy(1500.0, r))
-    law = _tracker(paper_case, paper_model, [(e0 + 1e5, ""), (e0 + 2e5, "axial_load")])
-    seq = [(0.0, e0), (0.5, e0 + 1.5e5), (1.0, e0 + 2.5e5), (1.5, e0 + 1.5e5),
-           (2.0, e0 + 2.5e5), (2.5, e0 + 2.5e5), (3.0, e0 + 2.5e5)]
-    got = [law.decide(t, state(e)).controller for t, e in seq]
-    # a gap ("" active) keeps q; a one-update blip to the axial limit is ignored; the axial
-    # controller is taken once it has been asked for 1 s without a break
-    assert got == ["dynamic_pressure"] * 6 + ["axial_load"]
+def test_tracker_takes_the_nearest_limit_between_the_slow_arcs(paper_case, paper_model):
+    m = paper_model
+    outputs = OutputModels(m)
+    e0 = float(m.specific_energy(1500.0, m.earth_radius + 20e3))
+    law = _tracker(paper_case, paper_model, [(e0 - 1.0, "")], dwell=0.5)
+    c = paper_case.constraints
+    wants = set()
+    for h, mass in ((20e3, 1.2e5), (24e3, 0.9e5), (17e3, 3.0e5), (16e3, 2.5e5)):
+        st = _state(m, e0, h, mass)
+        ratio = {k: outputs.evaluate(k, st[2], e0, mass, 0).value / c.by_name(k).limit
+                 for k in ("dynamic_pressure", "axial_load", "heating")}
+        want = max(ratio, key=ratio.get)
+        got = [law.decide(t, st).controller for t in (0.0, 0.5, 1.0)][-1]
+        assert got == want, ratio
+        wants.add(want)
+    assert wants == {"dynamic_pressure", "axial_load"}
 
 
 def test_tracker_switches_modes_forward_where_the_thrusts_are_equal(paper_case, paper_model):
