@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install demo test test-slow lint calibration clean help
+.PHONY: install demo test test-slow lint calibration sweep-qmax sweep-heating clean help
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -e 's/:.*##/\t/'
@@ -31,6 +31,14 @@ lint: $(STAMP)  ## ruff
 
 calibration: $(STAMP)  ## regenerate the engine calibration table of docs/models.md
 	$(BIN)/python scripts/engine_calibration.py --sensitivity --write docs/models.md
+
+JOBS ?= 2
+
+sweep-qmax: $(STAMP)  ## optimize the paper's case for q_max 1500-2500 lbf/ft^2 (5 cases, ~2 min)
+	$(BIN)/ssto sweep configs/sweeps/qmax.yaml --jobs $(JOBS) --out runs/sweep-qmax
+
+sweep-heating: $(STAMP)  ## optimize the paper's case for Q_max 300-500 BTU/ft^2/s (5 cases)
+	$(BIN)/ssto sweep configs/sweeps/heating.yaml --jobs $(JOBS) --out runs/sweep-heating
 
 clean:  ## remove the virtual environment and caches
 	rm -rf $(VENV) .pytest_cache .ruff_cache
