@@ -101,6 +101,7 @@ class Guidance:
     _controller: str | None = field(init=False, default=None)
     _candidate: tuple[str, float] | None = field(init=False, default=None)
     _mode: int | None = field(init=False, default=None)
+    _slow_memo: tuple[float, float, SlowPoint] | None = field(init=False, default=None)
 
     def __post_init__(self) -> None:
         g = self.case.guidance
@@ -165,20 +166,30 @@ class Guidance:
 
     def _tracker_mode(self, speed: float, radius: float) -> int:
         engine = self.model.vehicle.engine
-        fc = self.model.flight_condition(speed, radius)
         if self._mode is None:
+            fc = self.model.flight_condition(speed, radius)
             self._mode = int(engine.preferred_mode(fc.mach, fc.altitude))
         elif self._mode + 1 < len(engine.modes):
+            fc = self.model.flight_condition(speed, radius)
             now = float(engine.max_thrust(fc.mach, fc.altitude, self._mode))
             nxt = float(engine.max_thrust(fc.mach, fc.altitude, self._mode + 1))
             if nxt >= now:
                 self._mode += 1
         return self._mode
 
+    def slow_point(self, energy: float, mass: float) -> SlowPoint:
+        """The slow control at (E, m) (the last one is kept: decide and command share it)."""
+        memo = self._slow_memo
+        if memo is not None and memo[0] == energy and memo[1] == mass:
+            return memo[2]
+        point = self.manifold(energy, mass)
+        self._slow_memo = (energy, mass, point)
+        return point
+
     def decide(self, t: float, state: tuple[float, float, float, float]) -> Decision:
         """The supervisor at an update: controller, engine mode and throttles."""
         v, _, r, m = state
-        slow = self.manifold(float(self.model.specific_energy(v, r)), m)
+        slow = self.slow_point(float(self.model.specific_energy(v, r)), m)
         if self.law == "tracker":
             mode = self._tracker_mode(v, r)
             return Decision(self._select(t, slow, state), mode, 1.0, 0.0)
@@ -199,7 +210,7 @@ class Guidance:
         """The composite lift (Eqs. 20, 27) and the angle of attack that gives it."""
         v, gamma, r, m = state
         energy = float(self.model.specific_energy(v, r))
-        slow = self.manifold(energy, m)
+        slow = self.slow_point(energy, m)
         ref = SlowReference(self.model.earth_radius + slow.altitude, slow.flight_path_angle,
                             slow.velocity, slow.lift)
         y_ref = self.reference(decision, slow, energy, m)
