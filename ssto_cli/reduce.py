@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import PchipInterpolator
 
 from ssto_cli.case import Case
 from ssto_cli.dynamics import AscentModel
@@ -220,9 +221,12 @@ class SlowManifold:
 
         r_s(E, m) = r_o(E) + (dr_o/dm)(E) (m - m_ref(E)),   gamma_s(E) = gamma_1(E),
 
-    linear interpolation in E; throttles, mode and active limit from the nearest tabulated
-    energy below; L_s from Eq. (10b) at (E, m, r_s). Off the reference mass history the
-    expansion is first order in m - m_ref.
+    with r_o, gamma_1, dr_o/dm and m_ref interpolated in E by monotone piecewise-cubic
+    Hermite polynomials (PCHIP: C1, no overshoot at the arcs' corners), so the fast
+    controllers' reference has no slope jumps at the table's knots (linear interpolation
+    makes the high-gain loops ring at every knot); throttles, mode and active limit from the
+    nearest tabulated energy below; L_s from Eq. (10b) at (E, m, r_s). Off the reference mass
+    history the expansion is first order in m - m_ref.
 
     Parameters
     ----------
@@ -241,6 +245,12 @@ class SlowManifold:
         self.mass = a["mass"]
         self.gamma = a["flight_path_angle"]
         self.sensitivity = a["altitude_mass_sensitivity"]
+        # local power-basis coefficients (4, n - 1) of each PCHIP interpolant
+        self._coef = {
+            name: PchipInterpolator(self.energy, values).c
+            for name, values in (("altitude", self.altitude), ("mass", self.mass),
+                                 ("gamma", self.gamma), ("sensitivity", self.sensitivity))
+        }
         self.eta_ab, self.eta_r = a["throttle_airbreather"], a["throttle_rocket"]
         self.mode, self.active = a["mode"], a["active_constraint"]
         self._names = {v: k for k, v in ACTIVE_CODES.items()}
@@ -249,16 +259,19 @@ class SlowManifold:
         """The slow control at (E, m)."""
         e = self.energy
         k = int(min(max(np.searchsorted(e, energy) - 1, 0), len(e) - 2))
-        w = min(max((energy - e[k]) / (e[k + 1] - e[k]), 0.0), 1.0)
+        x = min(max(energy - e[k], 0.0), e[k + 1] - e[k])
+        coef = self._coef
 
-        def lin(arr: np.ndarray) -> float:
-            return float(arr[k] + w * (arr[k + 1] - arr[k]))
+        def cubic(name: str) -> float:
+            c = coef[name]
+            return float(((c[0, k] * x + c[1, k]) * x + c[2, k]) * x + c[3, k])
 
-        h = lin(self.altitude) + lin(self.sensitivity) * (mass - lin(self.mass))
+        h = cubic("altitude") + cubic("sensitivity") * (mass - cubic("mass"))
         r = self.model.earth_radius + h
-        v = float(self.model.speed_from_energy(energy, r))
-        lift = float(self.model.level_flight_lift(energy, mass, r))
-        j = k if w < 1.0 else k + 1
-        return SlowPoint(h, lin(self.gamma), v, lift, float(self.eta_ab[j]),
+        mu = self.model.mu
+        v = math.sqrt(2.0 * (energy + mu / r))
+        lift = mass * (mu / r**2 - v**2 / r)  # Eq. (10b), as AscentModel.level_flight_lift
+        j = k if x < e[k + 1] - e[k] else k + 1
+        return SlowPoint(h, cubic("gamma"), v, lift, float(self.eta_ab[j]),
                          float(self.eta_r[j]), int(self.mode[j]),
                          self._names.get(float(self.active[j]), ""))

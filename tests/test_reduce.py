@@ -80,7 +80,7 @@ def test_slow_manifold_table_reproduces_the_slow_control(first_order, paper_case
     table = SlowManifold(ReducedTrajectory(a, True, "", 1), paper_model)
     rng = (0.5 * paper_case.initial.altitude, paper_case.target.atmosphere_edge)
     act = a["active_constraint"]
-    # points inside arcs (the table interpolates linearly across an arc junction's kink)
+    # points inside arcs (the table interpolates smoothly across an arc junction's kink)
     inside = [k for k in range(2, len(act) - 3) if len(set(act[k - 2 : k + 4])) == 1]
     picks = [inside[len(inside) // 4], inside[len(inside) // 2], inside[-3]]
     assert {act[k] for k in picks} >= {2.0, 3.0}  # the 1 g and the heating arcs
