@@ -210,7 +210,8 @@ class ComparedRun:
     def label(self) -> str:
         """Kind and case name, as in the table heading and the figure legends."""
         name = self.result.case.name if self.result.case is not None else self.path.stem
-        return f"{self.result.kind}: {name}"
+        flag = " (not comparable)" if self.row and not self.row.get("comparable", True) else ""
+        return f"{self.result.kind}: {name}{flag}"
 
     def array(self, name: str) -> np.ndarray | None:
         """A trajectory array by name, or None."""

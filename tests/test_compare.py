@@ -205,3 +205,25 @@ def test_cli_plots_what_the_results_support(tmp_path):
         "fig2_altitude_velocity.png", "fig4_dynamic_pressure.png", "fig5_slow_manifold.png",
         "fig6_constraints.png"]
     assert "skipped fig3_reduced_full: needs a reduce and an optimize result" in res.stderr
+
+
+def test_real_reduce_results_through_the_cli(tmp_path):
+    """Two real `ssto reduce` runs of the quick case (orders 0 and 1): same vehicle and final
+    Mach, fuel within 1 % of each other, on the 1 g limit for most of the ascent."""
+    import subprocess
+    import sys
+
+    files = []
+    for order in ("0", "1"):
+        out = tmp_path / f"r{order}.h5"
+        subprocess.run([sys.executable, "-m", "ssto_cli", "reduce", str(QUICK), "--order", order,
+                        "--steps", "40", "--out", str(out), "--quiet"], check=True, timeout=300)
+        files.append(str(out))
+    res = subprocess.run([sys.executable, "-m", "ssto_cli", "compare", *files, "--json"],
+                         capture_output=True, text=True, timeout=120, check=True)
+    rows = json.loads(res.stdout)["rows"]
+    assert [r["comparable"] for r in rows] == [True, True]
+    assert abs(rows[1]["fuel_difference_pct"]) < 1.0
+    for r in rows:
+        assert r["axial_load_time_on_s"] > 0.4 * r["time_to_mach21_s"]
+        assert r["dynamic_pressure_overshoot"] < 1e-3 and r["heating_overshoot"] < 1e-3

@@ -108,22 +108,28 @@ def _fig4(path: Path, guided: Sequence[ComparedRun]) -> Path:
 
 
 def _fig5(path: Path, guided: Sequence[ComparedRun]) -> Path:
+    """Altitude and slow-manifold altitude, their difference, and gamma with slow gamma."""
     plt = _pyplot()
     with_gamma = [r for r in guided if _has(r, "flight_path_angle", "slow_flight_path_angle")]
-    n = 2 if with_gamma else 1
-    fig, axes = plt.subplots(n, 1, figsize=(8, 4.5 * n), sharex=True, squeeze=False)
-    ax = axes[0, 0]
+    n = 3 if with_gamma else 2
+    fig, axes = plt.subplots(n, 1, figsize=(8, 3.4 * n), sharex=True, squeeze=False)
+    ax, ex = axes[0, 0], axes[1, 0]
     for run in guided:
         a = run.arrays
         (line,) = ax.plot(a["time"], a["altitude"] / _KFT, lw=1.4, label=f"{run.label}: altitude")
         ax.plot(a["time"], a["slow_altitude"] / _KFT, lw=1.0, ls="--", color=line.get_color(),
                 label=f"{run.label}: slow-manifold altitude")
+        ex.plot(a["time"], (a["altitude"] - a["slow_altitude"]) / constants.FT, lw=1.2,
+                color=line.get_color(), label=run.label)
     ax.set_ylabel("altitude (1000 ft)")
     ax.set_title("Slow-manifold tracking (cf. Fig. 5)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
+    ex.axhline(0.0, color="k", lw=0.6)
+    ex.set_ylabel("altitude - slow\naltitude (ft)")
+    ex.grid(alpha=0.3)
     if with_gamma:
-        gx = axes[1, 0]
+        gx = axes[2, 0]
         for run in with_gamma:
             a = run.arrays
             (line,) = gx.plot(a["time"], np.degrees(a["flight_path_angle"]), lw=1.4,
