@@ -671,6 +671,16 @@ def guide(
     result = Result("guide", f.success, f.message, arrays, summary,
                     CaseRecord.from_loaded(loaded),
                     clock.provenance(extra={"steps": steps}), status=f.end)
+    if plot_dir is not None:  # the guide's own figures: Figs. 4 and 5 for this flight
+        from ssto_cli.compare import compare_rows
+        from ssto_cli.report.figures import (
+            plot_dynamic_pressure_response,
+            plot_slow_manifold_tracking,
+        )
+
+        run = compare_rows([(out or Path(f"{c.name}.h5"), result)])
+        plot_dynamic_pressure_response(plot_dir / "dynamic_pressure.png", run)
+        plot_slow_manifold_tracking(plot_dir / "slow_manifold.png", run)
     _finish_run(result, out, loaded, plot_dir, (f"{c.name} (guided)", outcome.arrays),
                 f"Guided flight: {c.name}", quiet)
 

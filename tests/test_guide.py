@@ -33,7 +33,8 @@ AXIAL_OVERSHOOT_TOL = 0.05
 def quick_flight(tmp_path_factory):
     out = tmp_path_factory.mktemp("guide") / "quick.h5"
     res = runner.invoke(app, ["guide", str(CONFIGS / "small" / "guide-quick.yaml"),
-                              "--steps", "40", "--out", str(out), "--quiet"])
+                              "--steps", "40", "--out", str(out), "--quiet",
+                              "--plot", str(out.parent / "figures")])
     return res, out
 
 
@@ -58,6 +59,9 @@ def test_small_guided_flight_through_the_cli_reaches_its_end_within_its_limits(q
     fuel = r.summary["fuel_to_mach21_kg"].value
     m = r.arrays["mass"].values
     assert fuel == pytest.approx(m[0] - m[-1], rel=1e-9) and fuel > 0
+    figures = sorted(p.name for p in (out.parent / "figures").glob("*.png"))
+    assert figures == ["altitude_velocity.png", "constraints.png", "controls.png",
+                       "dynamic_pressure.png", "slow_manifold.png"]
 
 
 def test_show_json_of_a_guide_result_has_the_contract_keys(quick_flight):

@@ -34,7 +34,10 @@ from ssto_cli.report.plots import _pyplot, _save, plot_altitude_velocity
 if TYPE_CHECKING:
     from ssto_cli.compare import ComparedRun
 
-__all__ = ["FIGURES", "comparison_figures"]
+__all__ = [
+    "FIGURES", "comparison_figures", "plot_dynamic_pressure_response",
+    "plot_slow_manifold_tracking",
+]
 
 FIGURES: dict[str, str] = {
     "fig2_altitude_velocity": "altitude against velocity with the q/Q corridor (Fig. 2)",
@@ -85,7 +88,8 @@ def _fig3(path: Path, reduced: Sequence[ComparedRun], full: ComparedRun) -> Path
     return _save(plt, fig, path)
 
 
-def _fig4(path: Path, guided: Sequence[ComparedRun]) -> Path:
+def plot_dynamic_pressure_response(path: Path, guided: Sequence[ComparedRun]) -> Path:
+    """Dynamic pressure of guided flights against time, with their slow solutions (Fig. 4)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 5))
     limit_drawn = False
@@ -107,7 +111,8 @@ def _fig4(path: Path, guided: Sequence[ComparedRun]) -> Path:
     return _save(plt, fig, path)
 
 
-def _fig5(path: Path, guided: Sequence[ComparedRun]) -> Path:
+def plot_slow_manifold_tracking(path: Path, guided: Sequence[ComparedRun]) -> Path:
+    """Altitude and flight-path angle of guided flights beside the slow manifold (Fig. 5)."""
     """Altitude and slow-manifold altitude, their difference, and gamma with slow gamma."""
     plt = _pyplot()
     with_gamma = [r for r in guided if _has(r, "flight_path_angle", "slow_flight_path_angle")]
@@ -202,12 +207,14 @@ def comparison_figures(
                                        "result given"
     guided = [r for r in runs if r.result.kind == "guide" and _has(r, "time", "dynamic_pressure")]
     if guided:
-        written["fig4_dynamic_pressure"] = _fig4(directory / "fig4_dynamic_pressure.png", guided)
+        written["fig4_dynamic_pressure"] = plot_dynamic_pressure_response(
+            directory / "fig4_dynamic_pressure.png", guided)
     else:
         skipped["fig4_dynamic_pressure"] = "needs a guide result (dynamic pressure against time)"
     tracking = [r for r in guided if _has(r, "altitude", "slow_altitude")]
     if tracking:
-        written["fig5_slow_manifold"] = _fig5(directory / "fig5_slow_manifold.png", tracking)
+        written["fig5_slow_manifold"] = plot_slow_manifold_tracking(
+            directory / "fig5_slow_manifold.png", tracking)
     else:
         skipped["fig5_slow_manifold"] = "needs a guide result with slow_altitude"
     limited = [r for r in runs if _has(r, "mach") and any(
