@@ -1,12 +1,13 @@
-# The constraint tracker of configs/paper-tracker.yaml at ten times the gain (1.03 rad/s): the
-# paper notes its tracker "can be improved by increasing the feedback gains". The active
-# limit of the slow solution picks the controller (q, level axial load Eq. 32, heating
-# Eq. 31), each with the limit as its reference; full air-breathing thrust; ramjet to
-# scramjet where the thrusts are equal.
+# The constraint tracker of configs/paper-tracker.yaml at ten times the gain (1.03 rad/s), as
+# the paper suggests ("can be improved by increasing the feedback gains"), and with the axial
+# controller's reference corrected by the measured axial load. The active limit of the slow
+# solution picks the controller (q, level axial load Eq. 32, heating Eq. 31), each with the
+# limit as its reference; full air-breathing thrust; ramjet to scramjet where the thrusts
+# are equal.
 # Fuel to M 21 is compared with the full-order optimum of configs/paper-qaQ.yaml.
 name: paper-tracker-high
 description: >
-  The constraint tracker at high gain (1.03 rad/s): q, level axial load and heating controllers in turn, full thrust.
+  The constraint tracker at high gain (1.03 rad/s) with the axial-load reference correction: q, level axial load and heating controllers in turn, full thrust.
 
 vehicle:
   file: vehicles/winged-cone.yaml     # relative to this file
@@ -40,6 +41,9 @@ guidance:
   heating: {omega_n: 1.03 rad/s, zeta: 0.78}
   axial_load: {omega_n: 1.03 rad/s, zeta: 0.78}
   update_rate: 10 Hz
+  # the level axial load differs from the flown one off level flight (3 % at the q to 1 g
+  # corner); its difference, low-passed over 2 s, corrects the axial controller's reference
+  axial_load_correction: 2 s
 
 numerics:
   transcription: hermite-simpson

@@ -243,6 +243,7 @@ class GuidanceGains:
     update: Literal["sample-and-hold", "continuous"] = "sample-and-hold"
     saturation_timeout: float = 30.0
     switch_dwell: float = 1.0
+    axial_load_correction: float = 0.0
 
     @property
     def update_period(self) -> float:

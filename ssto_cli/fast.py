@@ -205,6 +205,27 @@ class OutputModels:
         outs = ca.substitute(ca.vertcat(a_l, h1, h2, alpha, f), alpha, a_k)
         return Compiled.from_expressions(f"level_axial_load_{mode}", [r, e, mass, eta], [outs])
 
+    def _flown_axial_function(self, mode: int) -> Compiled:
+        key = -1 - mode
+        if key not in self._axial:
+            m = self.model
+            v, r, mass, alpha = (ca.SX.sym(n) for n in ("V", "r", "m", "alpha"))
+            eta = ca.SX.sym("eta", 2)
+            fc = m.flight_condition(v, r)
+            thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
+            lift, drag = m.aerodynamic_forces(fc, alpha)
+            axial, _ = m.load_factors(thrust, lift, drag, alpha, mass)
+            self._axial[key] = Compiled.from_expressions(
+                f"axial_load_{mode}", [v, r, mass, alpha, eta], [axial])
+        return self._axial[key]
+
+    def flown_axial_load(self, speed: float, radius: float, mass: float, alpha: float,
+                         mode: int, eta_ab: float = 1.0, eta_r: float = 0.0) -> float:
+        """The axial load factor of Eq. (6a) at a state and angle of attack, g0."""
+        out = self._flown_axial_function(mode).first(speed, radius, mass, alpha,
+                                                      (eta_ab, eta_r))
+        return float(out[0])
+
     def evaluate(self, name: str, radius: float, energy: float, mass: float, mode: int = 0,
                  eta_ab: float = 1.0, eta_r: float = 0.0) -> OutputDerivatives:
         """h, dh/dr, d^2h/dr^2 of output ``name`` at frozen (E, m) (SI; load in g0)."""

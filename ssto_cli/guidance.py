@@ -102,6 +102,9 @@ class Guidance:
     _candidate: tuple[str, float] | None = field(init=False, default=None)
     _mode: int | None = field(init=False, default=None)
     _slow_memo: tuple[float, float, SlowPoint] | None = field(init=False, default=None)
+    _alpha_flown: float | None = field(init=False, default=None)
+    axial_bias: float = field(init=False, default=0.0)
+    """Filtered difference between the flown and the level axial load, g0."""
 
     def __post_init__(self) -> None:
         g = self.case.guidance
@@ -158,11 +161,25 @@ class Guidance:
         if wanted is None or wanted == self._controller:
             self._candidate = None
             return self._controller
+        if self.law == "tracker" and self._at_limit(wanted, state):
+            # a limit the flight has reached is taken at once: the dwell is against blips
+            self._controller, self._candidate = wanted, None
+            return wanted
         if self._candidate is None or self._candidate[0] != wanted:
             self._candidate = (wanted, t)
         if t - self._candidate[1] >= self.case.guidance.switch_dwell - 1e-9:
             self._controller, self._candidate = wanted, None
         return self._controller
+
+    def _at_limit(self, name: str, state: tuple[float, float, float, float]) -> bool:
+        """Whether the state has reached the limit of controller ``name`` (level value)."""
+        if name not in _TRACKED:
+            return False
+        v, _, r, m = state
+        energy = float(self.model.specific_energy(v, r))
+        mode = self._mode if self._mode is not None else 0
+        value = self.outputs.evaluate(name, r, energy, m, mode).value
+        return value >= self.case.constraints.by_name(name).limit
 
     def _tracker_mode(self, speed: float, radius: float) -> int:
         engine = self.model.vehicle.engine
@@ -192,19 +209,42 @@ class Guidance:
         slow = self.slow_point(float(self.model.specific_energy(v, r)), m)
         if self.law == "tracker":
             mode = self._tracker_mode(v, r)
-            return Decision(self._select(t, slow, state), mode, 1.0, 0.0)
+            d = Decision(self._select(t, slow, state), mode, 1.0, 0.0)
+            self._update_axial_bias(state, d)
+            return d
         controller = self._select(t, slow, state)
-        return Decision(controller, slow.mode, slow.eta_ab, slow.eta_r)
+        d = Decision(controller, slow.mode, slow.eta_ab, slow.eta_r)
+        self._update_axial_bias(state, d)
+        return d
+
+    def flown(self, alpha: float) -> None:
+        """Tell the law the angle of attack flown until the next update."""
+        self._alpha_flown = alpha
+
+    def _update_axial_bias(self, state: tuple[float, float, float, float], d: Decision) -> None:
+        """Low-pass the flown-minus-level axial load for the reference correction."""
+        tau = self.case.guidance.axial_load_correction
+        if tau <= 0.0 or d.controller != "axial_load" or self._alpha_flown is None:
+            return
+        v, _, r, m = state
+        energy = float(self.model.specific_energy(v, r))
+        flown = self.outputs.flown_axial_load(v, r, m, self._alpha_flown, d.mode, d.eta_ab,
+                                              d.eta_r)
+        level = self.outputs.evaluate("axial_load", r, energy, m, d.mode, d.eta_ab,
+                                      d.eta_r).value
+        w = min(1.0, self.case.guidance.update_period / tau)
+        self.axial_bias += w * ((flown - level) - self.axial_bias)
 
     # --- fast law -----------------------------------------------------------------------------
     def reference(self, decision: Decision, slow: SlowPoint, energy: float, mass: float) -> float:
         """y_ref of the decision's controller: the limit (tracker) or h(r_s) (composite)."""
         name = decision.controller
+        bias = self.axial_bias if name == "axial_load" else 0.0
         if self.law == "tracker" and name in _TRACKED:
-            return self.case.constraints.by_name(name).limit
+            return self.case.constraints.by_name(name).limit - bias
         r_s = self.model.earth_radius + slow.altitude
         return self.outputs.evaluate(name, r_s, energy, mass, decision.mode, decision.eta_ab,
-                                     decision.eta_r).value
+                                     decision.eta_r).value - bias
 
     def command(self, state: tuple[float, float, float, float], decision: Decision) -> Command:
         """The composite lift (Eqs. 20, 27) and the angle of attack that gives it."""

@@ -182,6 +182,7 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
             switches.append((t, mach, f"engine mode {last.mode} -> {d.mode}"))
         last = d
         c = guidance.command(state, d)
+        guidance.flown(c.alpha)
         record(t, y, d, c)
         if c.saturated:
             sat_run += period

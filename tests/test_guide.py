@@ -135,7 +135,8 @@ def test_supervisor_switches_only_after_the_dwell(paper_case, paper_model):
     law = _tracker(paper_case, paper_model, edges)
     seq = [(0.0, e0), (0.5, e0 + 1.5e5), (1.0, e0 + 2.5e5), (1.5, e0 + 3.5e5),
            (2.0, e0 + 3.5e5), (2.5, e0 + 3.5e5)]
-    got = [law.decide(t, _state(m, e)).controller for t, e in seq]
+    # heavy enough that the axial limit is not reached (which would be taken at once)
+    got = [law.decide(t, _state(m, e, mass=3.5e5)).controller for t, e in seq]
     # a one-update blip to the axial limit is ignored; the axial controller is taken once the
     # slow solution has asked for it for 1 s without a break
     assert got == ["dynamic_pressure"] * 5 + ["axial_load"]
@@ -157,6 +158,47 @@ def test_tracker_takes_the_nearest_limit_between_the_slow_arcs(paper_case, paper
         assert got == want, ratio
         wants.add(want)
     assert wants == {"dynamic_pressure", "axial_load"}
+
+
+def test_tracker_takes_a_reached_limit_without_the_dwell(paper_case, paper_model):
+    m = paper_model
+    outputs = OutputModels(m)
+    r = m.earth_radius + 17e3
+    v = 1300.0
+    energy = float(m.specific_energy(v, r))
+    law = _tracker(paper_case, paper_model, [(energy - 1.0, "axial_load")], dwell=5.0)
+    law._controller = "dynamic_pressure"  # as if flying the q arc
+    mass = 1.2e5
+    assert outputs.evaluate("axial_load", r, energy, mass, 0).value >= 1.0  # at the limit
+    assert law.decide(0.0, (v, 0.0, r, mass)).controller == "axial_load"
+    light = 3.0e5  # the same point heavier: under the limit, so the 5 s dwell applies
+    assert outputs.evaluate("axial_load", r, energy, light, 0).value < 1.0
+    law._controller, law._candidate = "dynamic_pressure", None
+    assert law.decide(1.0, (v, 0.0, r, light)).controller == "dynamic_pressure"
+
+
+def test_axial_load_correction_moves_the_reference_by_the_filtered_difference(
+        paper_case, paper_model):
+    m = paper_model
+    g = dataclasses.replace(paper_case.guidance, law="tracker", axial_load_correction=2.0)
+    case = dataclasses.replace(paper_case, guidance=g)
+    energy0 = float(m.specific_energy(2500.0, m.earth_radius + 28e3))
+    law = Guidance(m, case, _FakeManifold([(energy0 - 1.0, "axial_load")]))
+    state = (2500.0, 0.02, m.earth_radius + 28e3, 1.1e5)
+    d0 = law.decide(0.0, state)  # no flown alpha yet: no correction
+    assert d0.controller == "axial_load" and law.axial_bias == 0.0
+    law.flown(0.0)  # alpha 0 flown: less drag than level flight, a above a_L
+    law.decide(0.1, state)
+    d = law.decide(0.1, state)
+    outputs = OutputModels(m)
+    flown = outputs.flown_axial_load(state[0], state[2], state[3], 0.0, d.mode)
+    level = outputs.evaluate("axial_load", state[2], energy0, state[3], d.mode).value
+    w = 0.1 / 2.0
+    assert flown > level
+    # two updates at the same state: bias = (1 - (1 - w)^2) (flown - level)
+    assert law.axial_bias == pytest.approx((1 - (1 - w) ** 2) * (flown - level), rel=1e-9)
+    slow = law.slow_point(energy0, state[3])
+    assert law.reference(d, slow, energy0, state[3]) == pytest.approx(1.0 - law.axial_bias)
 
 
 def test_tracker_switches_modes_forward_where_the_thrusts_are_equal(paper_case, paper_model):

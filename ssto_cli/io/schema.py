@@ -280,6 +280,7 @@ Angle = Annotated[float, BeforeValidator(_quantity("angle"))]
 AngularRate = Annotated[float, BeforeValidator(_angular_rate)]
 Frequency = Annotated[float, BeforeValidator(_frequency)]
 PositiveDuration = Annotated[float, BeforeValidator(_quantity("time", positive=True))]
+NonNegativeDuration = Annotated[float, BeforeValidator(_quantity("time", nonnegative=True))]
 def _not_bool(value: Any) -> Any:
     # YAML reads yes/no/true/false as booleans; pydantic would take them for 1 and 0.
     if isinstance(value, bool):
@@ -474,6 +475,7 @@ class GuidanceConfig(_Section):
     update: Literal["sample-and-hold", "continuous"] = "sample-and-hold"
     saturation_timeout: PositiveDuration = 30.0
     switch_dwell: PositiveDuration = 1.0
+    axial_load_correction: NonNegativeDuration = 0.0
 
     @field_validator("update_rate")
     @classmethod
@@ -711,6 +713,7 @@ class CaseConfig(_Section):
                 update=g.update,
                 saturation_timeout=g.saturation_timeout,
                 switch_dwell=g.switch_dwell,
+                axial_load_correction=g.axial_load_correction,
             ),
             numerics=domain.Numerics(
                 mesh_nodes=n.mesh_nodes,
