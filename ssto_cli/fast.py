@@ -131,6 +131,19 @@ def frozen_fast_rates(model: AscentModel, energy: float, mass: float, ref: SlowR
     return dr, dg
 
 
+def _unrolled_newton(step: ca.Function, aero: object, *args: ca.SX, steps: int = 8) -> ca.SX:
+    """Angle of attack after ``steps`` Newton steps ``step(alpha, *args)``.
+
+    From the middle of the aerodynamic range, each iterate kept in [-0.5, 0.8] rad (C_L is
+    nearly linear in alpha, so eight steps reach machine precision; callers return the
+    residual to check).
+    """
+    a_k = ca.SX(0.5 * (aero.alpha_min + aero.alpha_max))  # type: ignore[attr-defined]
+    for _ in range(steps):
+        a_k = ca.fmin(ca.fmax(step(a_k, *args), -0.5), 0.8)
+    return a_k
+
+
 class OutputModels:
     """h, h1, h2 of the four distinguished outputs, compiled from the flown model.
 
@@ -196,12 +209,9 @@ class OutputModels:
         h1 = a_grad[1] + a_grad[0] * da
         h2 = (a_hess[1, 1] + 2.0 * a_hess[0, 1] * da + a_hess[0, 0] * da**2
               + a_grad[0] * d2a)
-        # alpha_L by Newton from the middle of the fits' range; C_L is nearly linear in alpha,
-        # so eight steps reach machine precision (the residual is returned and checked).
+        # alpha_L by Newton from the middle of the fits' range (the residual is returned)
         newton = ca.Function("newton", [alpha, r, e, mass, eta], [alpha - f / fa])
-        a_k = ca.SX(0.5 * (aero.alpha_min + aero.alpha_max))
-        for _ in range(8):
-            a_k = ca.fmin(ca.fmax(newton(a_k, r, e, mass, eta), -0.5), 0.8)
+        a_k = _unrolled_newton(newton, aero, r, e, mass, eta)
         outs = ca.substitute(ca.vertcat(a_l, h1, h2, alpha, f), alpha, a_k)
         return Compiled.from_expressions(f"level_axial_load_{mode}", [r, e, mass, eta], [outs])
 
@@ -298,9 +308,7 @@ class LiftInverter:
         thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
         f = m.lift_force(fc, alpha) + thrust * ca.sin(alpha) - cmd
         step = ca.Function("step", [alpha, v, r, cmd, eta], [alpha - f / ca.jacobian(f, alpha)])
-        a_k = ca.SX(0.5 * (aero.alpha_min + aero.alpha_max))
-        for _ in range(8):
-            a_k = ca.fmin(ca.fmax(step(a_k, v, r, cmd, eta), -0.5), 0.8)
+        a_k = _unrolled_newton(step, aero, v, r, cmd, eta)
         res = ca.substitute(f, alpha, a_k)
         return Compiled.from_expressions(f"alpha_for_lift_{mode}", [v, r, cmd, eta],
                                          [ca.vertcat(a_k, res, thrust)])
