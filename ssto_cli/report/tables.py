@@ -137,6 +137,14 @@ def case_table(case: Case, source: str | None = None) -> Table:
             f"k_P {gains.k_p:.4g}/s**2 k_D {gains.k_d:.4g} s")
     row("update_rate", _si(g.update_rate, "Hz"), "", f"every {g.update_period:g} s")
     row("manifold_order", str(g.manifold_order))
+    row("law", g.law, "", "composite (Eq. 20)" if g.law == "composite" else "constraint tracker")
+    if g.law == "composite":
+        row("output", g.output)
+    row("update", g.update)
+    row("saturation_timeout", _si(g.saturation_timeout, "s"))
+    row("switch_dwell", _si(g.switch_dwell, "s"))
+    row("axial_load_correction", _si(g.axial_load_correction, "s") if g.axial_load_correction
+        else "off")
 
     n = case.numerics
     section("numerics")
