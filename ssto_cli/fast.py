@@ -236,6 +236,20 @@ class OutputModels:
                                                       (eta_ab, eta_r))
         return float(out[0])
 
+    @cached_property
+    def _max_thrusts(self) -> Compiled:
+        m = self.model
+        v, r = ca.SX.sym("V"), ca.SX.sym("r")
+        fc = m.flight_condition(v, r)
+        engine = m.vehicle.engine
+        out = ca.vertcat(*[engine.max_thrust(fc.mach, fc.altitude, k)
+                           for k in range(len(engine.modes))])
+        return Compiled.from_expressions("max_thrusts", [v, r], [out])
+
+    def max_thrusts(self, speed: float, radius: float) -> list[float]:
+        """Maximum air-breathing thrust of each engine mode at (V, r), N."""
+        return [float(x) for x in self._max_thrusts.first(speed, radius)]
+
     def evaluate(self, name: str, radius: float, energy: float, mass: float, mode: int = 0,
                  eta_ab: float = 1.0, eta_r: float = 0.0) -> OutputDerivatives:
         """h, dh/dr, d^2h/dr^2 of output ``name`` at frozen (E, m) (SI; load in g0)."""

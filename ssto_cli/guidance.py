@@ -187,10 +187,8 @@ class Guidance:
             fc = self.model.flight_condition(speed, radius)
             self._mode = int(engine.preferred_mode(fc.mach, fc.altitude))
         elif self._mode + 1 < len(engine.modes):
-            fc = self.model.flight_condition(speed, radius)
-            now = float(engine.max_thrust(fc.mach, fc.altitude, self._mode))
-            nxt = float(engine.max_thrust(fc.mach, fc.altitude, self._mode + 1))
-            if nxt >= now:
+            thrust = self.outputs.max_thrusts(speed, radius)
+            if thrust[self._mode + 1] >= thrust[self._mode]:
                 self._mode += 1
         return self._mode
 

@@ -248,3 +248,16 @@ def test_continuous_and_sampled_laws_agree_on_a_short_flight(paper_model):
     fb = b["mass"][0] - b["mass"][-1]
     assert fa == pytest.approx(fb, rel=2e-3)
     assert a["time"][-1] == pytest.approx(b["time"][-1], rel=2e-3)
+
+
+@pytest.mark.slow
+def test_paper_tracker_burns_within_one_percent_of_the_optimum(tmp_path):
+    """The paper's headline on our vehicle: the constraint tracker against the optimum."""
+    opt, trk = tmp_path / "opt.h5", tmp_path / "trk.h5"
+    assert runner.invoke(app, ["optimize", str(CONFIGS / "paper-qaQ.yaml"), "--out", str(opt),
+                               "--quiet"]).exit_code == 0
+    assert runner.invoke(app, ["guide", str(CONFIGS / "paper-tracker.yaml"), "--out", str(trk),
+                               "--quiet"]).exit_code == 0
+    best = read_result(opt).summary["fuel_to_mach21_kg"].value
+    flown = read_result(trk).summary["fuel_to_mach21_kg"].value
+    assert abs(flown / best - 1.0) < 0.01  # the paper: +0.76 %; docs/results.md: -0.02 %
