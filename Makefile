@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install demo test test-slow lint calibration sweep-qmax sweep-heating clean help
+.PHONY: install demo test test-slow lint calibration paper sweep-qmax sweep-heating clean help
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -e 's/:.*##/\t/'
@@ -31,6 +31,33 @@ lint: $(STAMP)  ## ruff
 
 calibration: $(STAMP)  ## regenerate the engine calibration table of docs/models.md
 	$(BIN)/python scripts/engine_calibration.py --sensitivity --write docs/models.md
+
+# The paper's comparison: the three constraint sets optimized, the first-order reduced
+# solution, the guided flights of Figs. 4-6, then one table and the figures. The optimum with
+# all limits comes first: the table's fuel differences are from it. Results are files with
+# their case files as prerequisites, so a second `make paper` reruns only the cases that
+# changed (remove runs/paper to run everything again, after a change of the code say).
+PAPER := runs/paper
+VEHICLE := configs/vehicles/winged-cone.yaml
+PAPER_RESULTS := $(PAPER)/optimize-paper-qaQ.h5 $(PAPER)/optimize-paper-q.h5 \
+	$(PAPER)/optimize-paper-qa.h5 $(PAPER)/reduce1-paper-qaQ.h5 \
+	$(PAPER)/guide-paper-guide-zeroth-low.h5 $(PAPER)/guide-paper-guide-zeroth-high.h5 \
+	$(PAPER)/guide-paper-guide-first-low.h5 $(PAPER)/guide-paper-tracker.h5
+
+paper: $(PAPER_RESULTS)  ## the paper's comparison into runs/paper: optimize, reduce, guide, compare and figures (~2 min)
+	$(BIN)/ssto compare $(PAPER_RESULTS) --plot $(PAPER)/figures
+
+$(PAPER)/optimize-%.h5: configs/%.yaml $(VEHICLE) | $(STAMP)
+	@mkdir -p $(PAPER)
+	$(BIN)/ssto optimize $< --out $@ --quiet
+
+$(PAPER)/reduce1-%.h5: configs/%.yaml $(VEHICLE) | $(STAMP)
+	@mkdir -p $(PAPER)
+	$(BIN)/ssto reduce $< --order 1 --out $@ --quiet
+
+$(PAPER)/guide-%.h5: configs/%.yaml $(VEHICLE) | $(STAMP)
+	@mkdir -p $(PAPER)
+	$(BIN)/ssto guide $< --out $@ --quiet
 
 JOBS ?= 2
 

@@ -747,7 +747,16 @@ def compare(
     elif as_csv:
         typer.echo(rows_csv(rows), nl=False)
     else:
-        _stdout_console().print(comparison_table(runs))
+        _print_wide(comparison_table(runs))
+
+
+def _print_wide(table: object) -> None:
+    """Print a table to stdout; into a file or a pipe at its natural width, one line a row."""
+    stdout = _stdout_console()
+    if not stdout.is_terminal:
+        wide = stdout.options.update_width(10_000)
+        stdout.width = max(stdout.width, stdout.measure(table, options=wide).maximum)
+    stdout.print(table)
 
 
 @app.command()
@@ -875,10 +884,7 @@ def sweep(
 
         for r in rows:
             table.add_row(*(cell(header[k], r[k]) for k in cols))
-        stdout = _stdout_console()
-        if not stdout.is_terminal:  # a file or a pipe: one line a case, however wide
-            stdout.width = max(stdout.width, 160)
-        stdout.print(table)
+        _print_wide(table)
     info(f"wrote {csv_path} and {h5_path}")
     counts = {s: report.count(s) for s in ("ok", "failed", "bad-input", "crashed")}
     info("cases: " + ", ".join(f"{v} {k}" for k, v in counts.items() if v)
