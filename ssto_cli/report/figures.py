@@ -88,32 +88,49 @@ def _fig3(path: Path, reduced: Sequence[ComparedRun], full: ComparedRun) -> Path
     return _save(plt, fig, path)
 
 
+FIG4_WINDOW_S = 150.0
+"""Time span of Fig. 4's upper panel: the response to the initial error, as in the paper."""
+
+
 def plot_dynamic_pressure_response(path: Path, guided: Sequence[ComparedRun]) -> Path:
-    """Dynamic pressure of guided flights against time, with their slow solutions (Fig. 4)."""
+    """Dynamic pressure of guided flights against time, with their slow solutions (Fig. 4).
+
+    The upper panel shows the first :data:`FIG4_WINDOW_S` seconds (the response to the
+    initial error), the lower one the whole flight; each slow solution is drawn dotted in its
+    flight's colour.
+    """
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(8, 5))
-    limit_drawn = False
-    for run in guided:
-        a = run.arrays
-        ax.plot(a["time"], a["dynamic_pressure"] / constants.PSF, lw=1.4, label=run.label)
-        if "slow_dynamic_pressure" in a:
-            ax.plot(a["time"], a["slow_dynamic_pressure"] / constants.PSF, lw=1.0, ls=":",
-                    label=f"slow solution ({run.label})")
-        lim = run.facts.limits.get("dynamic_pressure")
-        if lim and not limit_drawn:
-            ax.axhline(lim / constants.PSF, color="k", ls="--", lw=0.8, label="q limit")
-            limit_drawn = True
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("dynamic pressure (lbf/ft$^2$)")
-    ax.set_title("Dynamic-pressure response (cf. Fig. 4)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    fig, axes = plt.subplots(2, 1, figsize=(8, 8))
+    for k, ax in enumerate(axes):
+        limit_drawn = False
+        for run in guided:
+            a = run.arrays
+            t = a["time"]
+            keep = t <= t[0] + FIG4_WINDOW_S if k == 0 else np.ones(t.shape, bool)
+            (line,) = ax.plot(t[keep], a["dynamic_pressure"][keep] / constants.PSF, lw=1.4,
+                              label=run.label)
+            if "slow_dynamic_pressure" in a:
+                ax.plot(t[keep], a["slow_dynamic_pressure"][keep] / constants.PSF, lw=1.0,
+                        ls=":", color=line.get_color(), label=f"{run.label}: slow solution")
+            lim = run.facts.limits.get("dynamic_pressure")
+            if lim and not limit_drawn:
+                ax.axhline(lim / constants.PSF, color="k", ls="--", lw=0.8, label="q limit")
+                limit_drawn = True
+        ax.set_ylabel("dynamic pressure (lbf/ft$^2$)")
+        ax.grid(alpha=0.3)
+    axes[0].set_title(f"Dynamic-pressure response (cf. Fig. 4): first {FIG4_WINDOW_S:g} s")
+    axes[0].legend(fontsize=7)
+    axes[1].set_title("the whole flight")
+    axes[1].set_xlabel("time (s)")
     return _save(plt, fig, path)
 
 
 def plot_slow_manifold_tracking(path: Path, guided: Sequence[ComparedRun]) -> Path:
-    """Altitude and flight-path angle of guided flights beside the slow manifold (Fig. 5)."""
-    """Altitude and slow-manifold altitude, their difference, and gamma with slow gamma."""
+    """Altitude and flight-path angle of guided flights beside the slow manifold (Fig. 5).
+
+    Panels: altitude and slow-manifold altitude, their difference, and (where the flights
+    carry it) the flight-path angle with the slow one.
+    """
     plt = _pyplot()
     with_gamma = [r for r in guided if _has(r, "flight_path_angle", "slow_flight_path_angle")]
     n = 3 if with_gamma else 2
