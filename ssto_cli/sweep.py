@@ -42,7 +42,9 @@ time, or on a Dask distributed cluster (``scheduler`` address; the workers must 
 directory at the same path and have ssto-cli installed). For ``optimize`` with continuation,
 each case is started (``--warm-start``) from the result of the nearest case already solved
 (by grid distance: cases are numbered in snake order, so consecutive cases are neighbours);
-a warm-started case that fails is run once more from the automatic starts.
+a warm-started case that fails is run once more from the automatic starts (the failed run's
+result and log are kept as ``<id>.warm-failed.h5`` and ``.log``; a rerun of the sweep starts
+such a case cold at once).
 """
 
 from __future__ import annotations
@@ -84,6 +86,9 @@ COMMANDS: Final[tuple[str, ...]] = ("optimize", "reduce", "guide")
 
 STATUS_BY_EXIT_CODE: Final[dict[int, str]] = {0: "ok", 1: "failed", 2: "bad-input"}
 """Status of a case from the exit code of its run; any other code (or a signal) is crashed."""
+
+WARM_FAILED: Final[str] = ".warm-failed"
+"""Suffix of the result and log of a failed warm-started run, kept beside the cold rerun's."""
 
 _RESERVED_OPTIONS: Final[frozenset[str]] = frozenset(
     {"--out", "-o", "--plot", "--quiet", "-q", "--warm-start", "--help", "-h"}
@@ -720,7 +725,9 @@ def run_sweep(
     report = SweepReport(rows, directory, pool.description)
     by_id = {r.case.id: r for r in rows}
     running: dict[Any, CaseRow] = {}
-    retried: set[str] = set()
+    # cases whose warm start failed, in this run or an earlier one: they run cold
+    retried: set[str] = {r.case.id for r in rows
+                         if (directory / "results" / f"{r.case.id}{WARM_FAILED}.h5").exists()}
 
     def submit(row: CaseRow, warm_from: CaseRow | None) -> None:
         c = row.case
@@ -761,6 +768,10 @@ def run_sweep(
                 if outcome.status == "failed" and outcome.warm_start and \
                         row.case.id not in retried:
                     retried.add(row.case.id)
+                    for sub, ext in (("results", ".h5"), ("logs", ".log")):
+                        with contextlib.suppress(OSError):  # kept apart, not taken as done
+                            os.replace(directory / sub / f"{row.case.id}{ext}",
+                                       directory / sub / f"{row.case.id}{WARM_FAILED}{ext}")
                     queue.insert(0, row)
                     row.message = f"failed from the warm start {outcome.warm_start}; rerun cold"
                     continue

@@ -222,10 +222,20 @@ tie:
                                                  f"{sweep.cases[1].id}.h5"))
     assert "--warm-start" not in argvs[3]
     assert report.exit_code == 0
+    results = tmp_path / "out" / "results"
+    third = sweep.cases[2].id
+    assert (results / f"{third}.warm-failed.h5").exists()  # kept apart from the cold result
     # a rerun finds every result and runs nothing
     again = FakePool(set())
     report2 = run_sweep(sweep, tmp_path / "out", pool=again)
     assert again.tasks == [] and all(r.reused for r in report2.rows)
+    # interrupted before the cold rerun had finished: the next run starts that case cold
+    (results / f"{third}.h5").unlink()
+    third_run = FakePool(set())
+    report3 = run_sweep(sweep, tmp_path / "out", pool=third_run)
+    assert [t.case_id for t in third_run.tasks] == [third]
+    assert "--warm-start" not in third_run.tasks[0].argv
+    assert report3.rows[2].start == "cold (after a failed warm start)"
 
 
 def test_warm_start_guesses_split_at_the_mode_change():
