@@ -450,6 +450,11 @@ def load_sweep(path: Path | str) -> Sweep:
 
 
 # --- running one case -----------------------------------------------------------------------
+PYTHON: Final[str] = "{python}"
+"""Placeholder for the interpreter in a :class:`CaseTask`'s command line: :func:`run_case`
+puts the Python of the process it runs in (a Dask worker's, on a cluster) in its place."""
+
+
 @dataclass(frozen=True)
 class CaseTask:
     """What a worker needs to run one case: the command line and where its output goes."""
@@ -486,7 +491,8 @@ def run_case(task: CaseTask) -> CaseOutcome:
     t0 = time.perf_counter()
     try:
         with open(task.log, "w", encoding="utf-8") as log:
-            proc = subprocess.Popen(task.argv, stdout=log, stderr=subprocess.STDOUT,
+            argv = [sys.executable if a == PYTHON else a for a in task.argv]
+            proc = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT,
                                     stdin=subprocess.DEVNULL)
             with _RUNNING_LOCK:
                 _RUNNING.add(proc)
@@ -652,7 +658,7 @@ class SweepReport:
 
 
 def _argv(sweep: Sweep, case_file: Path, result: Path, warm: Path | None) -> tuple[str, ...]:
-    argv = [sys.executable, "-m", "ssto_cli", sweep.command, str(case_file), "--out",
+    argv = [PYTHON, "-m", "ssto_cli", sweep.command, str(case_file), "--out",
             str(result), "--quiet", *sweep.options]
     if warm is not None:
         argv += ["--warm-start", str(warm)]

@@ -21,6 +21,7 @@ from ssto_cli.io.cases import CaseError
 from ssto_cli.io.results import CaseRecord, Result, Scalar, Series, write_result
 from ssto_cli.optimize import warm_start_guesses
 from ssto_cli.sweep import (
+    PYTHON,
     CaseOutcome,
     CaseTask,
     expand_range,
@@ -155,7 +156,8 @@ def test_bad_sweep_files_exit_2_before_anything_runs(tmp_path, body, field, says
     ("import os, signal; os.kill(os.getpid(), signal.SIGKILL)", "crashed"),
 ])
 def test_run_case_maps_exit_codes_and_signals(tmp_path, code, status):
-    task = CaseTask("c", (sys.executable, "-c", f"print('last words'); {code}"),
+    # the interpreter placeholder becomes this process's Python where the case runs
+    task = CaseTask("c", (PYTHON, "-c", f"print('last words'); {code}"),
                     str(tmp_path / "c.log"), str(tmp_path / "c.h5"))
     outcome = run_case(task)
     assert outcome.status == status
