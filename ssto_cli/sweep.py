@@ -701,6 +701,8 @@ def run_sweep(
         A row per case; ``interrupted`` if a KeyboardInterrupt stopped the sweep (the cases
         still running were terminated; finished results stay).
     """
+    directory = Path(directory).resolve()  # the command lines hold absolute paths: a Dask
+    # worker runs them from a directory of its own
     for sub in ("cases", "results", "logs"):
         (directory / sub).mkdir(parents=True, exist_ok=True)
     warm_starts = (sweep.continuation if continuation is None else continuation) and (
