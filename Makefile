@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install demo test test-slow lint calibration paper sweep-qmax sweep-heating clean help
+.PHONY: install demo test test-slow lint calibration paper sweep-qmax sweep-heating sweep-gains clean help
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -e 's/:.*##/\t/'
@@ -66,6 +66,10 @@ sweep-qmax: $(STAMP)  ## optimize the paper's case for q_max 1500-2500 lbf/ft^2 
 
 sweep-heating: $(STAMP)  ## optimize the paper's case for Q_max 300-500 BTU/ft^2/s (5 cases)
 	$(BIN)/ssto sweep configs/sweeps/heating.yaml --jobs $(JOBS) --out runs/sweep-heating
+
+sweep-gains: $(STAMP)  ## guided flights (Fig. 4 case) for q-controller omega_n 0.103-1.03 rad/s (3 cases, ~20 s)
+	$(BIN)/ssto sweep configs/sweeps/gains.yaml --jobs $(JOBS) --out runs/sweep-gains
+	$(BIN)/ssto compare runs/sweep-gains/results/*.h5 --plot runs/sweep-gains/figures
 
 clean:  ## remove the virtual environment and caches
 	rm -rf $(VENV) .pytest_cache .ruff_cache
