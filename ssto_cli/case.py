@@ -204,6 +204,26 @@ class ControllerGains:
 
 
 @dataclass(frozen=True)
+class Dispersion:
+    """Scale factors of the flown vehicle and atmosphere against the model (1 = nominal).
+
+    Applied by :func:`ssto_cli.dispersion.dispersed_model`: ``density`` multiplies rho(h)
+    (and with it the air-breather's thrust), ``lift`` and ``drag`` C_L and C_D, ``thrust``
+    every maximum thrust at unchanged specific impulse.
+    """
+
+    density: float = 1.0
+    lift: float = 1.0
+    drag: float = 1.0
+    thrust: float = 1.0
+
+    @property
+    def nominal(self) -> bool:
+        """True when every factor is 1."""
+        return (self.density, self.lift, self.drag, self.thrust) == (1.0, 1.0, 1.0, 1.0)
+
+
+@dataclass(frozen=True)
 class GuidanceGains:
     """Settings of the composite guidance law (Eq. 20) and the constraint tracker.
 
@@ -230,6 +250,15 @@ class GuidanceGains:
         A flight whose angle-of-attack command stays saturated longer than this fails, s.
     switch_dwell
         A new controller is taken only after the slow solution has asked for it this long, s.
+    axial_load_correction
+        Time constant of the low-passed flown-minus-level axial load subtracted from the axial
+        controller's reference, s (0: off, the paper's law).
+    measured_outputs
+        The fast controllers read q and Q from the flown vehicle (air data) instead of the
+        model at the measured state.
+    dispersion
+        The flown vehicle and atmosphere against the guidance's model
+        (:class:`ssto_cli.dispersion.Dispersion`).
     """
 
     altitude: ControllerGains
@@ -244,6 +273,8 @@ class GuidanceGains:
     saturation_timeout: float = 30.0
     switch_dwell: float = 1.0
     axial_load_correction: float = 0.0
+    measured_outputs: bool = False
+    dispersion: Dispersion = field(default_factory=Dispersion)
 
     @property
     def update_period(self) -> float:

@@ -290,13 +290,19 @@ class FastController:
 
     def lift(self, outputs: OutputModels, speed: float, gamma: float, radius: float,
              mass: float, ref: SlowReference, y_ref: float, mode: int = 0, eta_ab: float = 1.0,
-             eta_r: float = 0.0) -> tuple[float, OutputDerivatives]:
-        """Normal-force command of Eq. (27) with the PD input, and the output at the state."""
+             eta_r: float = 0.0, measured: float | None = None
+             ) -> tuple[float, OutputDerivatives]:
+        """Normal-force command of Eq. (27) with the PD input, and the output at the state.
+
+        ``measured`` replaces the model's y in the PD input (a measured q or Q); h1 and h2
+        stay the model's.
+        """
         model = outputs.model
         energy = float(model.specific_energy(speed, radius))
         d = outputs.evaluate(self.output, radius, energy, mass, mode, eta_ab, eta_r)
         dr = speed * math.sin(gamma) - ref.velocity * math.sin(ref.flight_path_angle)
-        nu = pd_input(self.gains, d.value, y_ref, d.h1, dr)
+        y = d.value if measured is None else measured
+        nu = pd_input(self.gains, y, y_ref, d.h1, dr)
         return linearizing_lift(model, speed, gamma, radius, mass, ref, d.h1, d.h2, nu), d
 
 

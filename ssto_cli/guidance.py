@@ -47,6 +47,10 @@ CONTROLLER_CODES = {name: k for k, name in enumerate(OUTPUTS)}
 2 heating, 3 level axial load."""
 
 _TRACKED = {"dynamic_pressure", "axial_load", "heating"}
+_SEQUENCE = ("dynamic_pressure", "axial_load", "heating")
+"""The order in which the ascent meets the tracked limits as its energy grows."""
+_MEASURED = {"dynamic_pressure", "heating"}
+"""Outputs an air-data system measures (the level axial load is a model quantity)."""
 
 
 @dataclass(frozen=True)
@@ -96,6 +100,8 @@ class Guidance:
     model: AscentModel
     case: Case
     manifold: SlowManifold
+    measurement_model: AscentModel | None = None
+    """With ``guidance.measured_outputs``: the flown model, read for q and Q (air data)."""
     outputs: OutputModels = field(init=False)
     inverter: LiftInverter = field(init=False)
     _controller: str | None = field(init=False, default=None)
@@ -111,6 +117,8 @@ class Guidance:
         if g.output != "active" and g.output not in OUTPUTS:
             raise ValueError(f"unknown guidance output {g.output!r}")
         self.outputs = OutputModels(self.model)
+        self.measured = (OutputModels(self.measurement_model)
+                         if g.measured_outputs and self.measurement_model is not None else None)
         self.inverter = LiftInverter(self.model)
         aero = self.model.vehicle.aero
         c = self.case.controls
@@ -125,20 +133,17 @@ class Guidance:
         return self.case.guidance.law
 
     # --- supervisor ---------------------------------------------------------------------------
+    def value(self, name: str, radius: float, energy: float, mass: float, mode: int,
+              eta_ab: float = 1.0, eta_r: float = 0.0) -> float:
+        """Output ``name`` at the state: measured (q, Q with air data) or from the model."""
+        if self.measured is not None and name in _MEASURED:
+            return self.measured.evaluate(name, radius, energy, mass).value
+        return self.outputs.evaluate(name, radius, energy, mass, mode, eta_ab, eta_r).value
+
     def _nearest_limit(self, state: tuple[float, float, float, float]) -> str | None:
         """The enabled tracked limit the state is closest to (largest value / limit)."""
-        v, _, r, m = state
-        energy = float(self.model.specific_energy(v, r))
-        mode = self._mode if self._mode is not None else 0
-        best, name = -math.inf, None
-        for k in ("dynamic_pressure", "axial_load", "heating"):
-            c = self.case.constraints.by_name(k)
-            if not c.enabled:
-                continue
-            ratio = self.outputs.evaluate(k, r, energy, m, mode).value / c.limit
-            if ratio > best:
-                best, name = ratio, k
-        return name
+        ratios = self._ratios(state)
+        return max(ratios, key=ratios.__getitem__) if ratios else None
 
     def _wanted_controller(self, slow: SlowPoint,
                            state: tuple[float, float, float, float]) -> str | None:
@@ -158,28 +163,68 @@ class Guidance:
         if self._controller is None:  # first update: take it at once
             self._controller = wanted or "dynamic_pressure"
             return self._controller
+        if self.law == "tracker":
+            over = self._most_exceeded(state)
+            if over is not None and over != self._controller:
+                # a limit the flight has gone over by more than the tracked one's is taken at
+                # once: the dwell is against blips, not against overshoots
+                self._controller, self._candidate = over, None
+                return over
+        if self.law == "tracker" and not self._forward(wanted):
+            wanted = None  # the tracker climbs the limits in sequence and never goes back
         if wanted is None or wanted == self._controller:
             self._candidate = None
             return self._controller
-        if self.law == "tracker" and self._at_limit(wanted, state):
-            # a limit the flight has reached is taken at once: the dwell is against blips
-            self._controller, self._candidate = wanted, None
-            return wanted
         if self._candidate is None or self._candidate[0] != wanted:
             self._candidate = (wanted, t)
         if t - self._candidate[1] >= self.case.guidance.switch_dwell - 1e-9:
             self._controller, self._candidate = wanted, None
         return self._controller
 
-    def _at_limit(self, name: str, state: tuple[float, float, float, float]) -> bool:
-        """Whether the state has reached the limit of controller ``name`` (level value)."""
-        if name not in _TRACKED:
-            return False
+    def _forward(self, name: str | None) -> bool:
+        """Whether ``name`` comes after the tracked limit in the sequence q, a, Q."""
+        if name is None or name not in _SEQUENCE or self._controller not in _SEQUENCE:
+            return name is not None
+        return _SEQUENCE.index(name) > _SEQUENCE.index(self._controller)
+
+    def _ratios(self, state: tuple[float, float, float, float]) -> dict[str, float]:
+        """Value / limit of each enabled tracked limit at the state.
+
+        The level value of the output (measured q and Q with air data on); for the axial load
+        the larger of the level value and the load flown since the last update (the level
+        axial load lags it where the flight is not level).
+        """
         v, _, r, m = state
         energy = float(self.model.specific_energy(v, r))
         mode = self._mode if self._mode is not None else 0
-        value = self.outputs.evaluate(name, r, energy, m, mode).value
-        return value >= self.case.constraints.by_name(name).limit
+        out = {}
+        for name in ("dynamic_pressure", "axial_load", "heating"):
+            c = self.case.constraints.by_name(name)
+            if not c.enabled:
+                continue
+            value = self.value(name, r, energy, m, mode)
+            if name == "axial_load" and self._alpha_flown is not None:
+                source = self.measured if self.measured is not None else self.outputs
+                value = max(value, source.flown_axial_load(v, r, m, self._alpha_flown, mode))
+            out[name] = value / c.limit
+        return out
+
+    def _most_exceeded(self, state: tuple[float, float, float, float]) -> str | None:
+        """A later limit of the sequence q, a, Q reached by more than the tracked one's.
+
+        Only forward in the order the ascent meets the limits (as energy grows: q, then the
+        axial load, then heating), so two limits both near 1 cannot chatter; going back is
+        left to the slow solution's choice, with the dwell.
+        """
+        ratios = self._ratios(state)
+        order = list(_SEQUENCE)
+        start = order.index(self._controller) + 1 if self._controller in order else 0
+        later = {k: v for k, v in ratios.items() if k in order[start:]}
+        if not later:
+            return None
+        name = max(later, key=later.__getitem__)
+        current = ratios.get(self._controller or "", -math.inf)
+        return name if later[name] >= 1.0 and later[name] > current else None
 
     def _tracker_mode(self, speed: float, radius: float) -> int:
         engine = self.model.vehicle.engine
@@ -226,8 +271,9 @@ class Guidance:
             return
         v, _, r, m = state
         energy = float(self.model.specific_energy(v, r))
-        flown = self.outputs.flown_axial_load(v, r, m, self._alpha_flown, d.mode, d.eta_ab,
-                                              d.eta_r)
+        # the flown load: measured (accelerometers) with air data on, else the model's
+        source = self.measured if self.measured is not None else self.outputs
+        flown = source.flown_axial_load(v, r, m, self._alpha_flown, d.mode, d.eta_ab, d.eta_r)
         level = self.outputs.evaluate("axial_load", r, energy, m, d.mode, d.eta_ab,
                                       d.eta_r).value
         w = min(1.0, self.case.guidance.update_period / tau)
@@ -252,9 +298,11 @@ class Guidance:
         ref = SlowReference(self.model.earth_radius + slow.altitude, slow.flight_path_angle,
                             slow.velocity, slow.lift)
         y_ref = self.reference(decision, slow, energy, m)
+        measured = (self.measured.evaluate(decision.controller, r, energy, m).value
+                    if self.measured is not None and decision.controller in _MEASURED else None)
         lift, out = self.controllers[decision.controller].lift(
             self.outputs, v, gamma, r, m, ref, y_ref, decision.mode, decision.eta_ab,
-            decision.eta_r)
+            decision.eta_r, measured=measured)
         wanted, _, _ = self.inverter(v, r, lift, decision.mode, decision.eta_ab, decision.eta_r)
         sat = 0
         n_lim = self.case.constraints.normal_load
@@ -273,4 +321,5 @@ class Guidance:
             sat = -1
         elif alpha > hi + 1e-9:
             sat = 1
-        return Command(min(max(alpha, lo), hi), wanted, sat, lift, out.value, y_ref, slow)
+        y = out.value if measured is None else measured
+        return Command(min(max(alpha, lo), hi), wanted, sat, lift, y, y_ref, slow)

@@ -36,6 +36,7 @@ from scipy.integrate import solve_ivp
 
 from ssto_cli.case import Case
 from ssto_cli.compiled import Compiled
+from ssto_cli.dispersion import dispersed_model
 from ssto_cli.dynamics import AscentModel
 from ssto_cli.guidance import CONTROLLER_CODES, Command, Decision, Guidance
 from ssto_cli.io.results import STANDARD_TRAJECTORY
@@ -255,8 +256,13 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
                   time.perf_counter() - start, sat_time, longest, switches)
 
 
-def flight_arrays(model: AscentModel, samples: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """Trajectory arrays (names of ``STANDARD_TRAJECTORY`` and the guide's own) of a flight."""
+def flight_arrays(model: AscentModel, samples: dict[str, np.ndarray],
+                  guidance_model: AscentModel | None = None) -> dict[str, np.ndarray]:
+    """Trajectory arrays (names of ``STANDARD_TRAJECTORY`` and the guide's own) of a flight.
+
+    ``model`` is the flown one; ``guidance_model`` (default: the same) the one the slow
+    manifold was computed on, for ``slow_dynamic_pressure``.
+    """
     s = samples
     v, gam, r, m, alpha = (s["velocity"], s["flight_path_angle"], s["radius"], s["mass"],
                            s["alpha"])
@@ -272,7 +278,8 @@ def flight_arrays(model: AscentModel, samples: dict[str, np.ndarray]) -> dict[st
     axial, normal = model.load_factors(thrust, lift, drag, alpha, m)
     r_s = model.earth_radius + s["slow_altitude"]
     e = model.specific_energy(v, r)
-    slow_q = model.atmosphere.density(s["slow_altitude"]) * (e + model.mu / r_s)
+    planned = guidance_model or model
+    slow_q = planned.atmosphere.density(s["slow_altitude"]) * (e + model.mu / r_s)
     out = {
         "time": s["time"], "altitude": r - model.earth_radius, "velocity": v,
         "flight_path_angle": gam, "mass": m, "energy": e, "mach": fc.mach,
@@ -352,6 +359,9 @@ def guide(case: Case, model: AscentModel, *, steps: int = 240,
           progress: Callable[[str, Any], None] | None = None) -> GuideOutcome:
     """Build the slow manifold of the case's order and fly the case under its guidance law.
 
+    The slow manifold and the guidance use ``model``; the flight (and everything reported)
+    the model with the case's ``guidance.dispersion`` applied.
+
     ``progress(stage, value)`` is called with ("manifold", (k, n)) during the slow
     trajectory and ("flight", (t, M)) during the flight.
     """
@@ -365,11 +375,12 @@ def guide(case: Case, model: AscentModel, *, steps: int = 240,
         raise ValueError(f"the slow manifold does not reach M {case.target.final_mach:g}: "
                          f"{slow.message}")
     manifold = SlowManifold(slow, model)
-    law = Guidance(model, case, manifold)
+    flown = dispersed_model(model, case.guidance.dispersion)
+    law = Guidance(model, case, manifold, measurement_model=flown)
     a = slow.arrays
     t_final = float(np.interp(case.target.final_mach, a["mach"], a["time"]))
-    flight = fly(case, model, law, time_limit=TIME_LIMIT_FACTOR * t_final,
+    flight = fly(case, flown, law, time_limit=TIME_LIMIT_FACTOR * t_final,
                  progress=None if progress is None else (lambda t, m: progress("flight", (t, m))))
-    arrays = flight_arrays(model, flight.samples)
+    arrays = flight_arrays(flown, flight.samples, guidance_model=model)
     return GuideOutcome(flight, arrays, constraint_report(case, arrays), slow, manifold_time,
                         tracking_figures(case, arrays))

@@ -146,10 +146,10 @@ def test_tracker_takes_the_nearest_limit_between_the_slow_arcs(paper_case, paper
     m = paper_model
     outputs = OutputModels(m)
     e0 = float(m.specific_energy(1500.0, m.earth_radius + 20e3))
-    law = _tracker(paper_case, paper_model, [(e0 - 1.0, "")], dwell=0.5)
     c = paper_case.constraints
     wants = set()
     for h, mass in ((20e3, 1.2e5), (24e3, 0.9e5), (17e3, 3.0e5), (16e3, 2.5e5)):
+        law = _tracker(paper_case, paper_model, [(e0 - 1.0, "")], dwell=0.5)
         st = _state(m, e0, h, mass)
         ratio = {k: outputs.evaluate(k, st[2], e0, mass, 0).value / c.by_name(k).limit
                  for k in ("dynamic_pressure", "axial_load", "heating")}
@@ -158,6 +158,17 @@ def test_tracker_takes_the_nearest_limit_between_the_slow_arcs(paper_case, paper
         assert got == want, ratio
         wants.add(want)
     assert wants == {"dynamic_pressure", "axial_load"}
+
+
+def test_tracker_never_goes_back_in_the_sequence(paper_case, paper_model):
+    m = paper_model
+    e0 = float(m.specific_energy(1500.0, m.earth_radius + 20e3))
+    law = _tracker(paper_case, paper_model, [(e0 - 1.0, "dynamic_pressure")], dwell=0.5)
+    law._controller = "axial_load"  # already on the 1 g arc
+    # the slow solution asks for q again, for longer than the dwell, at a light mass where
+    # the axial limit is not reached: the tracker stays on the axial load
+    got = {law.decide(t, _state(m, e0, 26e3, 3.5e5)).controller for t in (0.0, 1.0, 2.0)}
+    assert got == {"axial_load"}
 
 
 def test_tracker_takes_a_reached_limit_without_the_dwell(paper_case, paper_model):

@@ -461,6 +461,22 @@ class ControllerGainsConfig(_Section):
     zeta: PositiveNumber = 0.78
 
 
+class DispersionConfig(_Section):
+    """Scale factors of the flown vehicle and atmosphere against the guidance's model."""
+
+    density: PositiveNumber = 1.0
+    lift: PositiveNumber = 1.0
+    drag: PositiveNumber = 1.0
+    thrust: PositiveNumber = 1.0
+
+    @field_validator("density", "lift", "drag", "thrust")
+    @classmethod
+    def _sane_factor(cls, value: float) -> float:
+        if not 0.5 <= value <= 2.0:
+            raise ValueError(f"expected a factor between 0.5 and 2 (1 is nominal); got {value:g}")
+        return value
+
+
 class GuidanceConfig(_Section):
     """Composite guidance and constraint tracker settings."""
 
@@ -476,6 +492,8 @@ class GuidanceConfig(_Section):
     saturation_timeout: PositiveDuration = 30.0
     switch_dwell: PositiveDuration = 1.0
     axial_load_correction: NonNegativeDuration = 0.0
+    measured_outputs: bool = False
+    dispersion: DispersionConfig = Field(default_factory=DispersionConfig)
 
     @field_validator("update_rate")
     @classmethod
@@ -714,6 +732,8 @@ class CaseConfig(_Section):
                 saturation_timeout=g.saturation_timeout,
                 switch_dwell=g.switch_dwell,
                 axial_load_correction=g.axial_load_correction,
+                measured_outputs=g.measured_outputs,
+                dispersion=domain.Dispersion(**g.dispersion.model_dump()),
             ),
             numerics=domain.Numerics(
                 mesh_nodes=n.mesh_nodes,
