@@ -864,10 +864,14 @@ def sweep(
         shown = {"index": "#", "id": "id", "status": "status", "start": "start",
                  **{p: ".".join(p.split(".")[-2:]) for p in params},
                  "fuel_to_mach21_kg": "fuel to M21 (kg)", "mass_in_orbit_kg": "in orbit (kg)",
-                 "ipopt_iterations": "IPOPT its", "run_wall_time_s": "wall (s)"}
+                 "ipopt_iterations": "IPOPT its",
+                 "max_overshoot.dynamic_pressure": "q over (%)",
+                 "max_overshoot.axial_load": "a over (%)",
+                 "max_overshoot.heating": "Q over (%)", "run_wall_time_s": "wall (s)"}
         table = Table(title=f"sweep {spec.name}: {report.count('ok')} of {len(rows)} ok "
                             f"({report.pool})", title_justify="left")
-        cols = [header.index(k) for k in shown if k in header]
+        cols = [header.index(k) for k in shown  # the figures this command has
+                if k in header and any(r[header.index(k)] is not None for r in rows)]
         for k in cols:
             table.add_column(shown[header[k]], overflow="fold")
 
@@ -878,6 +882,8 @@ def sweep(
                 return str(value)[:8]
             if name == "start":
                 return str(value).replace("warm start from ", "warm ")[:13]
+            if name.startswith("max_overshoot."):
+                return f"{100 * float(value):.2f}"
             if isinstance(value, float):
                 return f"{value:,.1f}" if name == "run_wall_time_s" else f"{value:,.0f}"
             return str(value)

@@ -631,9 +631,16 @@ def _read_figures(result_path: Path) -> tuple[bool, str, dict[str, Any]] | None:
         result = read_result(result_path)
     except ResultFileError:
         return None
+    def number(v: Any) -> bool:
+        return isinstance(v, int | float) and not isinstance(v, bool)
+
     doc = summary_json(result)
-    figures = {k: v for k, v in doc.items()
-               if isinstance(v, int | float) and not isinstance(v, bool)}
+    figures: dict[str, Any] = {}
+    for key, value in doc.items():
+        if number(value):
+            figures[key] = value
+        elif isinstance(value, dict) and key != "case":  # a group: max_overshoot.heating, ...
+            figures.update({f"{key}.{k}": v for k, v in value.items() if number(v)})
     figures["wall_time_s"] = doc.get("wall_time_s")
     return bool(result.success), str(result.message), figures
 

@@ -371,3 +371,17 @@ def test_unreachable_scheduler_is_bad_input(tmp_path):
                                          "2s"})
     assert res.returncode == 2
     assert "cannot connect to the Dask scheduler" in res.stderr
+
+
+def test_summary_figures_flatten_groups(tmp_path):
+    from ssto_cli.sweep import _read_figures
+
+    r = fake_optimize_result(True)
+    r.summary["max_overshoot"] = {"heating": Scalar(0.02, "1"), "axial_load": Scalar(0.0, "1")}
+    r.summary["law"] = Scalar("tracker", "")
+    write_result(tmp_path / "g.h5", r)
+    success, _, figures = _read_figures(tmp_path / "g.h5")
+    assert success
+    assert figures["max_overshoot.heating"] == pytest.approx(0.02)
+    assert figures["ipopt_iterations"] == 10 and "law" not in figures
+    assert _read_figures(tmp_path / "missing.h5") is None
