@@ -1,4 +1,5 @@
-# ssto-cli: the README's commands. `make demo` runs the main job, `make test` the tests.
+# ssto-cli: the README's commands. `make demo` runs the main job (a short `make paper`),
+# `make test` the tests.
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -17,8 +18,13 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)  ## create .venv and install ssto-cli with its test tools
 
-demo: $(STAMP)  ## the main job: validate the paper's case and show its resolved initial state
-	$(BIN)/ssto validate configs/paper.yaml
+demo: $(STAMP)  ## the main job, short: the paper's optimum and its constraint tracker compared, into runs/demo (~45 s)
+	@mkdir -p runs/demo
+	$(BIN)/ssto validate configs/paper.yaml --quiet
+	$(BIN)/ssto optimize configs/paper-qaQ.yaml --out runs/demo/optimize-paper-qaQ.h5 --quiet
+	$(BIN)/ssto guide configs/paper-tracker.yaml --out runs/demo/guide-paper-tracker.h5 --quiet
+	$(BIN)/ssto compare runs/demo/optimize-paper-qaQ.h5 runs/demo/guide-paper-tracker.h5 \
+		--plot runs/demo/figures
 
 test: $(STAMP)  ## the default test run (small cases; a few minutes on 2 cores)
 	$(BIN)/python -m pytest -q
@@ -42,7 +48,8 @@ VEHICLE := configs/vehicles/winged-cone.yaml
 PAPER_RESULTS := $(PAPER)/optimize-paper-qaQ.h5 $(PAPER)/optimize-paper-q.h5 \
 	$(PAPER)/optimize-paper-qa.h5 $(PAPER)/reduce1-paper-qaQ.h5 \
 	$(PAPER)/guide-paper-guide-zeroth-low.h5 $(PAPER)/guide-paper-guide-zeroth-high.h5 \
-	$(PAPER)/guide-paper-guide-first-low.h5 $(PAPER)/guide-paper-tracker.h5
+	$(PAPER)/guide-paper-guide-first-low.h5 $(PAPER)/guide-paper-tracker.h5 \
+	$(PAPER)/guide-paper-tracker-high.h5
 
 paper: $(PAPER_RESULTS)  ## the paper's comparison into runs/paper: optimize, reduce, guide, compare and figures (~2 min)
 	$(BIN)/ssto compare $(PAPER_RESULTS) --plot $(PAPER)/figures
