@@ -299,7 +299,8 @@ def flight_arrays(model: AscentModel, samples: dict[str, np.ndarray],
 def constraint_report(case: Case, arrays: dict[str, np.ndarray]) -> dict[str, dict[str, float]]:
     """Per limit: largest value, relative overshoot above the limit and time spent above it.
 
-    The samples are the guidance updates (and the final event); the time above a limit counts
+    A limit the case leaves off has its largest value but no overshoot or time (NaN). The
+    samples are the guidance updates (and the final event); the time above a limit counts
     each sample interval whose starting sample is above it.
     """
     t = arrays["time"]
@@ -312,8 +313,8 @@ def constraint_report(case: Case, arrays: dict[str, np.ndarray]) -> dict[str, di
         over = values > c.limit
         out[name] = {
             "limit": c.limit, "enabled": c.enabled, "max": peak,
-            "max_overshoot": max(0.0, peak / c.limit - 1.0),
-            "time_over_limit_s": float(dt[over].sum()),
+            "max_overshoot": max(0.0, peak / c.limit - 1.0) if c.enabled else math.nan,
+            "time_over_limit_s": float(dt[over].sum()) if c.enabled else math.nan,
         }
     return out
 

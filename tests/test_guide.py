@@ -241,6 +241,12 @@ def test_constraint_report_overshoot_and_time_over(paper_case):
     assert rep["dynamic_pressure"]["time_over_limit_s"] == pytest.approx(3.0)
     assert rep["axial_load"]["max_overshoot"] == pytest.approx(0.2)  # |a| against the limit
     assert rep["heating"]["max_overshoot"] == 0.0
+    off = dataclasses.replace(paper_case, constraints=dataclasses.replace(
+        paper_case.constraints, dynamic_pressure=dataclasses.replace(
+            paper_case.constraints.dynamic_pressure, enabled=False)))
+    rep = constraint_report(off, arrays)
+    assert math.isnan(rep["dynamic_pressure"]["max_overshoot"])  # not enforced: no overshoot
+    assert rep["dynamic_pressure"]["max"] == pytest.approx(1.05 * q)
 
 
 def test_continuous_and_sampled_laws_agree_on_a_short_flight(paper_model):
