@@ -561,6 +561,50 @@ def reduce(
 
 
 # --- compare and sweep ----------------------------------------------------------------------
+def _slow_trajectory_for(path: Path, loaded: LoadedCase, model) -> object:
+    """The slow trajectory of a reduce result, checked against the guide's case (exit 2)."""
+    import math
+
+    from ssto_cli.compare import case_facts
+    from ssto_cli.io.digest import vehicle_digest
+    from ssto_cli.io.results import ResultFileError, read_result
+    from ssto_cli.reduce import ReducedTrajectory
+
+    try:
+        r = read_result(path)
+    except ResultFileError as exc:
+        fail(f"--slow: {exc}")
+    if r.kind != "reduce":
+        fail(f"{path}: --slow: a {r.kind} result; expected the result of ssto reduce")
+    c = loaded.case
+    order = r.summary.get("order")
+    if getattr(order, "value", None) != c.guidance.manifold_order:
+        fail(f"{path}: --slow: a slow trajectory of order {getattr(order, 'value', '?')}; the "
+             f"case's guidance.manifold_order is {c.guidance.manifold_order}")
+    facts = case_facts(r)
+    own = {n: (getattr(c.constraints, n).limit if getattr(c.constraints, n).enabled else None)
+           for n in facts.limits}
+    a = {k: s.values for k, s in r.arrays.items()}
+    e0 = float(model.specific_energy(c.initial.velocity, model.earth_radius + c.initial.altitude))
+    differs = []
+    if facts.problem:
+        differs.append(facts.problem)
+    if facts.vehicle != vehicle_digest(loaded.config.vehicle, loaded.path):
+        differs.append("the vehicle")
+    for name, limit in own.items():
+        theirs = facts.limits.get(name)
+        if (limit is None) != (theirs is None) or (
+                limit is not None and not math.isclose(limit, theirs, rel_tol=1e-12)):
+            differs.append(f"the {name} limit")
+    if "energy" not in a or not math.isclose(a["energy"][0], e0, rel_tol=1e-9) or \
+            not math.isclose(a["mass"][0], c.initial.mass, rel_tol=1e-9):
+        differs.append("the initial state")
+    if differs:
+        fail(f"{path}: --slow: computed for another case than {loaded.path}: "
+             f"{', '.join(differs)} differ")
+    return ReducedTrajectory(a, r.success, r.message, c.guidance.manifold_order)
+
+
 @app.command()
 def guide(
     case: Annotated[Path, typer.Argument(metavar="CASE.yaml", show_default=False,
@@ -571,6 +615,11 @@ def guide(
     steps: Annotated[int, typer.Option("--steps", min=10, max=5000,
                                        help="Energy steps of the slow trajectory the guidance "
                                             "follows.")] = 240,
+    slow: Annotated[Path | None, typer.Option(
+        "--slow", metavar="REDUCE.h5",
+        help="Follow the slow trajectory of this reduce result instead of computing it (its "
+             "case must have the same vehicle, initial state, limits and atmosphere edge, "
+             "and its order the case's guidance.manifold_order).")] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q",
                                         help="No progress or tables.")] = False,
 ) -> None:
@@ -616,8 +665,9 @@ def guide(
             info(f"  flight: t = {value[0]:.0f} s, M {value[1]:.2f}", quiet=quiet)
             next_report[0] += 100.0
 
+    trajectory = None if slow is None else _slow_trajectory_for(slow, loaded, model)
     try:
-        outcome = fly_guided(c, model, steps=steps, progress=progress)
+        outcome = fly_guided(c, model, steps=steps, progress=progress, slow=trajectory)
     except ValueError as exc:
         result = Result("guide", False, str(exc), {}, {}, CaseRecord.from_loaded(loaded),
                         clock.provenance(), status="No_Slow_Manifold")

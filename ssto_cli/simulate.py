@@ -357,20 +357,23 @@ def tracking_figures(case: Case, arrays: dict[str, np.ndarray]) -> dict[str, flo
 
 
 def guide(case: Case, model: AscentModel, *, steps: int = 240,
-          progress: Callable[[str, Any], None] | None = None) -> GuideOutcome:
+          progress: Callable[[str, Any], None] | None = None,
+          slow: ReducedTrajectory | None = None) -> GuideOutcome:
     """Build the slow manifold of the case's order and fly the case under its guidance law.
 
     The slow manifold and the guidance use ``model``; the flight (and everything reported)
     the model with the case's ``guidance.dispersion`` applied.
 
     ``progress(stage, value)`` is called with ("manifold", (k, n)) during the slow
-    trajectory and ("flight", (t, M)) during the flight.
+    trajectory and ("flight", (t, M)) during the flight. ``slow`` is a slow trajectory
+    already computed for the case (a reduce result's), used instead of computing it.
     """
     t0 = time.perf_counter()
     order = case.guidance.manifold_order
-    slow = reduced_trajectory(
-        case, model, order=order, steps=steps,
-        progress=None if progress is None else (lambda k, n: progress("manifold", (k, n))))
+    if slow is None:
+        slow = reduced_trajectory(
+            case, model, order=order, steps=steps,
+            progress=None if progress is None else (lambda k, n: progress("manifold", (k, n))))
     manifold_time = time.perf_counter() - t0
     if not slow.success:
         raise ValueError(f"the slow manifold does not reach M {case.target.final_mach:g}: "

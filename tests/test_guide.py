@@ -278,3 +278,31 @@ def test_paper_tracker_burns_within_one_percent_of_the_optimum(tmp_path):
     best = read_result(opt).summary["fuel_to_mach21_kg"].value
     flown = read_result(trk).summary["fuel_to_mach21_kg"].value
     assert abs(flown / best - 1.0) < 0.01  # the paper: +0.76 %; docs/results.md: -0.02 %
+
+
+def test_guide_follows_a_reduce_result_given_with_slow(tmp_path, quick_flight):
+    _, first = quick_flight
+    red = tmp_path / "reduce.h5"
+    quick = CONFIGS / "small" / "guide-quick.yaml"
+    assert runner.invoke(app, ["reduce", str(quick), "--order", "1", "--steps", "40",
+                               "--out", str(red), "--quiet"]).exit_code == 0
+    out = tmp_path / "guided.h5"
+    res = runner.invoke(app, ["guide", str(quick), "--slow", str(red), "--out", str(out),
+                              "--quiet"])
+    assert res.exit_code == 0, res.output
+    a, b = read_result(first), read_result(out)
+    assert b.summary["fuel_to_mach21_kg"].value == pytest.approx(
+        a.summary["fuel_to_mach21_kg"].value, rel=1e-6)
+    assert b.summary["manifold_wall_time_s"].value < 0.5 * a.summary["manifold_wall_time_s"].value
+    # a reduce result of another case is refused before anything is flown
+    other = tmp_path / "other.yaml"
+    other.write_text(quick.read_text().replace(
+        "dynamic_pressure: {limit: 2000 lbf/ft**2", "dynamic_pressure: {limit: 1800 lbf/ft**2")
+        .replace("../vehicles/", str(CONFIGS / "vehicles") + "/"))
+    res = runner.invoke(app, ["guide", str(other), "--slow", str(red),
+                              "--out", str(tmp_path / "no.h5")])
+    assert res.exit_code == 2
+    assert "dynamic_pressure limit" in res.output and not (tmp_path / "no.h5").exists()
+    res = runner.invoke(app, ["guide", str(quick), "--slow", str(first), "--out",
+                              str(tmp_path / "no.h5")])
+    assert res.exit_code == 2 and "reduce" in res.output
