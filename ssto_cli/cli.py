@@ -596,6 +596,16 @@ def _slow_trajectory_for(path: Path, loaded: LoadedCase, model) -> object:
         if (limit is None) != (theirs is None) or (
                 limit is not None and not math.isclose(limit, theirs, rel_tol=1e-12)):
             differs.append(f"the {name} limit")
+    try:
+        from ssto_cli.io.cases import read_yaml_mapping
+        from ssto_cli.io.schema import CaseConfig
+
+        edge = CaseConfig.model_validate(
+            read_yaml_mapping(r.case.yaml, r.case.path or "case")).target.atmosphere_edge
+    except Exception:  # noqa: BLE001 - an unreadable record is reported by case_facts
+        edge = math.nan
+    if not math.isclose(edge, c.target.atmosphere_edge, rel_tol=1e-12):
+        differs.append("the atmosphere edge")
     if "energy" not in a or not math.isclose(a["energy"][0], e0, rel_tol=1e-9) or \
             not math.isclose(a["mass"][0], c.initial.mass, rel_tol=1e-9):
         differs.append("the initial state")

@@ -303,6 +303,12 @@ def test_guide_follows_a_reduce_result_given_with_slow(tmp_path, quick_flight):
                               "--out", str(tmp_path / "no.h5")])
     assert res.exit_code == 2
     assert "dynamic_pressure limit" in res.output and not (tmp_path / "no.h5").exists()
+    other.write_text(quick.read_text().replace("atmosphere_edge: 354000 ft",
+                                               "atmosphere_edge: 300000 ft")
+                     .replace("../vehicles/", str(CONFIGS / "vehicles") + "/"))
+    res = runner.invoke(app, ["guide", str(other), "--slow", str(red),
+                              "--out", str(tmp_path / "no.h5")])
+    assert res.exit_code == 2 and "atmosphere edge" in res.output
     res = runner.invoke(app, ["guide", str(quick), "--slow", str(first), "--out",
                               str(tmp_path / "no.h5")])
     assert res.exit_code == 2 and "reduce" in res.output
