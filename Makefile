@@ -41,10 +41,11 @@ calibration: $(STAMP)  ## regenerate the engine calibration table of docs/models
 # The paper's comparison: the three constraint sets optimized, the first-order reduced
 # solution, the guided flights of Figs. 4-6, then one table and the figures. The optimum with
 # all limits comes first: the table's fuel differences are from it. Results are files with
-# their case files as prerequisites, so a second `make paper` reruns only the cases that
-# changed (remove runs/paper to run everything again, after a change of the code say).
+# their case files, the vehicle file and the package's code as prerequisites: a second
+# `make paper` reruns the cases whose file changed, and all of them after a code change.
 PAPER := runs/paper
 VEHICLE := configs/vehicles/winged-cone.yaml
+CODE := $(wildcard ssto_cli/*.py ssto_cli/*/*.py)
 PAPER_RESULTS := $(PAPER)/optimize-paper-qaQ.h5 $(PAPER)/optimize-paper-q.h5 \
 	$(PAPER)/optimize-paper-qa.h5 $(PAPER)/reduce1-paper-qaQ.h5 \
 	$(PAPER)/guide-paper-guide-zeroth-low.h5 $(PAPER)/guide-paper-guide-zeroth-high.h5 \
@@ -54,15 +55,15 @@ PAPER_RESULTS := $(PAPER)/optimize-paper-qaQ.h5 $(PAPER)/optimize-paper-q.h5 \
 paper: $(PAPER_RESULTS)  ## the paper's comparison into runs/paper: optimize, reduce, guide, compare and figures (~2 min)
 	$(BIN)/ssto compare $(PAPER_RESULTS) --plot $(PAPER)/figures
 
-$(PAPER)/optimize-%.h5: configs/%.yaml $(VEHICLE) | $(STAMP)
+$(PAPER)/optimize-%.h5: configs/%.yaml $(VEHICLE) $(CODE) | $(STAMP)
 	@mkdir -p $(PAPER)
 	$(BIN)/ssto optimize $< --out $@ --quiet
 
-$(PAPER)/reduce1-%.h5: configs/%.yaml $(VEHICLE) | $(STAMP)
+$(PAPER)/reduce1-%.h5: configs/%.yaml $(VEHICLE) $(CODE) | $(STAMP)
 	@mkdir -p $(PAPER)
 	$(BIN)/ssto reduce $< --order 1 --out $@ --quiet
 
-$(PAPER)/guide-%.h5: configs/%.yaml $(VEHICLE) | $(STAMP)
+$(PAPER)/guide-%.h5: configs/%.yaml $(VEHICLE) $(CODE) | $(STAMP)
 	@mkdir -p $(PAPER)
 	$(BIN)/ssto guide $< --out $@ --quiet
 
