@@ -156,6 +156,7 @@ class OutputModels:
     def __init__(self, model: AscentModel) -> None:
         self.model = model
         self._axial: dict[int, Compiled] = {}
+        self._last: dict[str, tuple[tuple, OutputDerivatives]] = {}
 
     @cached_property
     def _atmosphere_outputs(self) -> Compiled:
@@ -252,7 +253,21 @@ class OutputModels:
 
     def evaluate(self, name: str, radius: float, energy: float, mass: float, mode: int = 0,
                  eta_ab: float = 1.0, eta_r: float = 0.0) -> OutputDerivatives:
-        """h, dh/dr, d^2h/dr^2 of output ``name`` at frozen (E, m) (SI; load in g0)."""
+        """h, dh/dr, d^2h/dr^2 of output ``name`` at frozen (E, m) (SI; load in g0).
+
+        The last result of each output is kept: the supervisor and the fast law of one
+        guidance update ask for the same output at the same state.
+        """
+        key = (radius, energy, mass, mode, eta_ab, eta_r)
+        last = self._last.get(name)
+        if last is not None and last[0] == key:
+            return last[1]
+        d = self._evaluate(name, radius, energy, mass, mode, eta_ab, eta_r)
+        self._last[name] = (key, d)
+        return d
+
+    def _evaluate(self, name: str, radius: float, energy: float, mass: float, mode: int,
+                  eta_ab: float, eta_r: float) -> OutputDerivatives:
         if name == "altitude":
             return OutputDerivatives(radius - self.model.earth_radius, 1.0, 0.0)
         if name == "dynamic_pressure":

@@ -187,8 +187,9 @@ class Guidance:
             return name is not None
         return _SEQUENCE.index(name) > _SEQUENCE.index(self._controller)
 
-    def _ratios(self, state: tuple[float, float, float, float]) -> dict[str, float]:
-        """Value / limit of each enabled tracked limit at the state.
+    def _ratios(self, state: tuple[float, float, float, float],
+                names: tuple[str, ...] = _SEQUENCE) -> dict[str, float]:
+        """Value / limit of the enabled tracked limits among ``names`` at the state.
 
         The level value of the output (measured q and Q with air data on); for the axial load
         the larger of the level value and the load flown since the last update (the level
@@ -198,7 +199,7 @@ class Guidance:
         energy = float(self.model.specific_energy(v, r))
         mode = self._mode if self._mode is not None else 0
         out = {}
-        for name in ("dynamic_pressure", "axial_load", "heating"):
+        for name in names:
             c = self.case.constraints.by_name(name)
             if not c.enabled:
                 continue
@@ -213,18 +214,19 @@ class Guidance:
         """A later limit of the sequence q, a, Q reached by more than the tracked one's.
 
         Only forward in the order the ascent meets the limits (as energy grows: q, then the
-        axial load, then heating), so two limits both near 1 cannot chatter; going back is
-        left to the slow solution's choice, with the dwell.
+        axial load, then heating), so two limits both near 1 cannot chatter. Only the later
+        limits are evaluated, and the tracked one only when one of them is reached.
         """
-        ratios = self._ratios(state)
-        order = list(_SEQUENCE)
-        start = order.index(self._controller) + 1 if self._controller in order else 0
-        later = {k: v for k, v in ratios.items() if k in order[start:]}
+        start = _SEQUENCE.index(self._controller) + 1 if self._controller in _SEQUENCE else 0
+        later = self._ratios(state, _SEQUENCE[start:])
         if not later:
             return None
         name = max(later, key=later.__getitem__)
-        current = ratios.get(self._controller or "", -math.inf)
-        return name if later[name] >= 1.0 and later[name] > current else None
+        if later[name] < 1.0:
+            return None
+        current = (self._ratios(state, (self._controller,)).get(self._controller, -math.inf)
+                   if self._controller in _SEQUENCE else -math.inf)
+        return name if later[name] > current else None
 
     def _tracker_mode(self, speed: float, radius: float) -> int:
         engine = self.model.vehicle.engine
