@@ -185,30 +185,12 @@ def build_ascent(case: Case, model: AscentModel) -> AscentProblem:
         if cons.dynamic_pressure.enabled:
             lim = cons.dynamic_pressure.limit
             path.append(ocp.PathConstraint("dynamic pressure", q, upper=lim, scale=lim, units="Pa"))
-        if cons.axial_load.enabled:
-            lim = cons.axial_load.limit
-            path.append(
-                ocp.PathConstraint(
-                    "axial load",
-                    lambda x, u, f=loads: f(x, u)[0],
-                    lower=-lim,
-                    upper=lim,
-                    scale=lim,
-                    units="g0",
-                )
-            )
-        if cons.normal_load.enabled:
-            lim = cons.normal_load.limit
-            path.append(
-                ocp.PathConstraint(
-                    "normal load",
-                    lambda x, u, f=loads: f(x, u)[1],
-                    lower=-lim,
-                    upper=lim,
-                    scale=lim,
-                    units="g0",
-                )
-            )
+        for index, (label, c) in enumerate((("axial load", cons.axial_load),
+                                            ("normal load", cons.normal_load))):
+            if c.enabled:  # |a| and |n| within their limits (Eqs. 6a, 6b)
+                path.append(ocp.PathConstraint(
+                    label, lambda x, u, f=loads, i=index: f(x, u)[i], lower=-c.limit,
+                    upper=c.limit, scale=c.limit, units="g0"))
         if cons.heating.enabled:
             lim = cons.heating.limit
             path.append(ocp.PathConstraint("heating", heating, upper=lim, scale=lim, units="W/m^2"))

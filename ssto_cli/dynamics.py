@@ -28,6 +28,7 @@ import numpy as np
 
 from ssto_cli import constants, xp
 from ssto_cli.vehicle import Vehicle
+from ssto_cli.vehicle.aero import invert_lift_coefficient
 from ssto_cli.vehicle.propulsion import propellant_mass_flow, total_thrust
 
 __all__ = ["AscentModel", "Forces", "FlightCondition", "StateRates"]
@@ -211,18 +212,52 @@ class AscentModel:
         rho = self.atmosphere.density(radius - self.earth_radius)
         return self.heating_constant * xp.sqrt(rho) * speed**3
 
+    def level_alpha(self, energy: Any, mass: Any, radius: Any, eta_ab: float, eta_r: float,
+                    mode: int, iterations: int = 4) -> np.ndarray:
+        """Alpha of level flight, L + T sin(alpha) = m (mu/r^2 - V^2/r), by Newton (numpy).
+
+        The condition of Eq. (10b) with the thrust's normal component, shared by the slow
+        control and the level axial load of Eq. (32). The residual is nearly linear in alpha
+        (C_L is, over the fits' range), so four safeguarded Newton steps from the lift-only
+        estimate converge to 1e-9 rad (checked in the tests); the slope is a forward
+        difference of the same residual. The result is clamped to the alpha range (the
+        caller checks whether level flight is then reached).
+        """
+        aero = self.vehicle.aero
+        r = radius
+        with np.errstate(invalid="ignore"):  # above r = -mu/E: no speed; masked by the caller
+            v = self.speed_from_energy(energy, r)
+            need = self.level_flight_lift(energy, mass, r)
+        v = np.nan_to_num(v)
+        need = np.nan_to_num(need)
+
+        fc = self.flight_condition(v, r)
+        thrust, _ = self.propulsion(fc, eta_ab, eta_r, mode)  # independent of alpha
+
+        def residual(alpha: np.ndarray) -> np.ndarray:
+            return self.lift_force(fc, alpha) + thrust * np.sin(alpha) - need
+
+        qs = np.maximum(fc.dynamic_pressure * self.vehicle.reference_area, 1e-9)
+        # lift-only estimate to 1e-3 rad by 14 bisections, then Newton with the thrust term
+        alpha = invert_lift_coefficient(aero, fc.mach, need / qs, iterations=14)
+        step = 1e-5
+        for _ in range(iterations):
+            f0 = residual(alpha)
+            slope = (residual(alpha + step) - f0) / step
+            slope = np.where(np.abs(slope) > 1e-9, slope, 1e-9)
+            alpha = np.clip(alpha - f0 / slope, aero.alpha_min, aero.alpha_max)
+        return alpha
+
     def level_axial_load(
         self, energy: Any, mass: Any, radius: Any, eta_ab: Any = 1.0, eta_r: Any = 0.0,
-        mode: int | None = None, iterations: int = 60,
+        mode: int | None = None,
     ) -> np.ndarray:
         """Level axial load factor a_L = (T - D cos(alpha_L) + L sin(alpha_L))/(m g0), Eq. (32).
 
-        numpy only. alpha_L is the angle of attack of level flight at (E, m, r): the normal
-        force L(alpha) + T sin(alpha) equals L_o = m (mu/r^2 - V^2/r) of Eq. (10b), the same
-        condition as the slow control's. It is found by bisection on the aerodynamic range
-        (the normal force rises with alpha); outside the range the nearer bound is used.
-        ``mode=None`` takes the engine's preferred mode at each point. The load is Eq. (6a)
-        at that alpha, with the thrust-axis components of lift and drag.
+        numpy only. alpha_L is the angle of attack of level flight at (E, m, r)
+        (:meth:`level_alpha`, the slow control's condition). ``mode=None`` takes the engine's
+        preferred mode at each point. The load is Eq. (6a) at that alpha, with the
+        thrust-axis components of lift and drag.
         """
         speed = self.speed_from_energy(energy, radius)
         fc = self.flight_condition(speed, radius)
@@ -230,18 +265,10 @@ class AscentModel:
             mode = self.vehicle.engine.preferred_mode(fc.mach, fc.altitude)
         shape = np.broadcast(speed, np.asarray(mode), np.asarray(mass)).shape
         modes = np.broadcast_to(np.asarray(mode), shape)
-        thrust = np.zeros(shape)
-        for k in range(len(self.vehicle.engine.modes)):
-            t_k, _ = self.propulsion(fc, eta_ab, eta_r, k)
-            thrust = np.where(modes == k, t_k, thrust)
-        need = np.broadcast_to(self.level_flight_lift(energy, mass, radius), shape)
-        aero = self.vehicle.aero
-        lo, hi = np.full(shape, aero.alpha_min), np.full(shape, aero.alpha_max)
-        for _ in range(iterations):
-            mid = 0.5 * (lo + hi)
-            above = self.lift_force(fc, mid) + thrust * np.sin(mid) > need
-            hi, lo = np.where(above, mid, hi), np.where(above, lo, mid)
-        alpha = 0.5 * (lo + hi)
-        lift, drag = self.aerodynamic_forces(fc, alpha)
-        axial, _ = self.load_factors(thrust, lift, drag, alpha, mass)
+        axial = np.zeros(shape)
+        for k in np.unique(modes):
+            alpha = self.level_alpha(energy, mass, radius, eta_ab, eta_r, int(k))
+            f = self.forces(speed, radius, alpha, eta_ab, eta_r, int(k))
+            a_k, _ = self.load_factors(f.thrust, f.lift, f.drag, alpha, mass)
+            axial = np.where(modes == k, a_k, axial)
         return axial

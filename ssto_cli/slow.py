@@ -30,7 +30,6 @@ import numpy as np
 
 from ssto_cli.case import Constraints
 from ssto_cli.dynamics import AscentModel
-from ssto_cli.vehicle.aero import invert_lift_coefficient
 
 __all__ = ["SlowControl", "slow_control", "objective_grid"]
 
@@ -65,41 +64,6 @@ class SlowControl:
     active: str
 
 
-def _level_alpha(model: AscentModel, energy: float, mass: float, h: np.ndarray,
-                 eta_ab: float, eta_r: float, mode: int, iterations: int = 4) -> np.ndarray:
-    """Alpha of level flight, L + T sin(alpha) = m (mu/r^2 - V^2/r), by Newton (numpy).
-
-    The residual is nearly linear in alpha (C_L is, over the fits' range), so four
-    safeguarded Newton steps from the lift-only estimate converge to 1e-9 rad (checked in
-    the tests); the slope is a forward difference of the same residual. The result is
-    clamped to the alpha range (the caller checks whether level flight is then reached).
-    """
-    aero = model.vehicle.aero
-    r = model.earth_radius + h
-    with np.errstate(invalid="ignore"):  # above r = -mu/E: no speed; masked by the caller
-        v = model.speed_from_energy(energy, r)
-        need = model.level_flight_lift(energy, mass, r)
-    v = np.nan_to_num(v)
-    need = np.nan_to_num(need)
-
-    fc = model.flight_condition(v, r)
-    thrust, _ = model.propulsion(fc, eta_ab, eta_r, mode)  # independent of alpha
-
-    def residual(alpha: np.ndarray) -> np.ndarray:
-        return model.lift_force(fc, alpha) + thrust * np.sin(alpha) - need
-
-    qs = np.maximum(fc.dynamic_pressure * model.vehicle.reference_area, 1e-9)
-    # lift-only estimate to 1e-3 rad by 14 bisections, then Newton with the thrust term
-    alpha = invert_lift_coefficient(aero, fc.mach, need / qs, iterations=14)
-    step = 1e-5
-    for _ in range(iterations):
-        f0 = residual(alpha)
-        slope = (residual(alpha + step) - f0) / step
-        slope = np.where(np.abs(slope) > 1e-9, slope, 1e-9)
-        alpha = np.clip(alpha - f0 / slope, aero.alpha_min, aero.alpha_max)
-    return alpha
-
-
 def objective_grid(
     model: AscentModel,
     constraints: Constraints,
@@ -124,7 +88,7 @@ def objective_grid(
     v2 = 2.0 * (energy + model.mu / r)
     ok = v2 > 0
     v = np.sqrt(np.where(ok, v2, 1.0))
-    alpha = _level_alpha(model, energy, mass, h, eta_ab, eta_r, mode)
+    alpha = model.level_alpha(energy, mass, r, eta_ab, eta_r, mode)
     f = model.forces(v, r, alpha, eta_ab, eta_r, mode)
     with np.errstate(invalid="ignore"):
         need = model.level_flight_lift(energy, mass, r)

@@ -115,14 +115,12 @@ def test_rocket_is_lit_where_it_raises_the_effective_isp(paper_case, paper_model
 
 def test_level_flight_is_solved_to_tight_tolerance(paper_case, paper_model):
     """The alpha of level flight meets L + T sin(alpha) = m (mu/r^2 - V^2/r) (Eq. 10b)."""
-    from ssto_cli.slow import _level_alpha
-
     model = paper_model
     energy, mass = _state(model, 10.0, 30e3, 0.85 * paper_case.initial.mass)
     h = np.linspace(25e3, 40e3, 31)
     for eta_r, mode in ((0.0, 1), (1.0, 1), (0.0, 0)):
-        alpha = _level_alpha(model, energy, mass, h, 1.0, eta_r, mode)
         r = model.earth_radius + h
+        alpha = model.level_alpha(energy, mass, r, 1.0, eta_r, mode)
         v = model.speed_from_energy(energy, r)
         f = model.forces(v, r, alpha, 1.0, eta_r, mode)
         need = model.level_flight_lift(energy, mass, r)
