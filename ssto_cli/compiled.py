@@ -33,7 +33,7 @@ class Compiled:
     Notes
     -----
     Not re-entrant: the input and output arrays are shared, so one instance must not be
-    called from two threads at once. Each call returns fresh copies of the outputs.
+    called from two threads at once. Each call returns a fresh copy of the output.
     """
 
     def __init__(self, function: ca.Function) -> None:
@@ -52,15 +52,8 @@ class Compiled:
         """Build from SX symbols and expressions."""
         return cls(ca.Function(name, list(inputs), list(outputs)))
 
-    def __call__(self, *args: float | Sequence[float] | np.ndarray) -> list[np.ndarray]:
-        """Evaluate; returns one 1-D array per output."""
-        for buf, value in zip(self._in, args, strict=True):
-            buf[:] = value
-        self._trigger()
-        return [o.copy() for o in self._out]
-
     def first(self, *args: float | Sequence[float] | np.ndarray) -> np.ndarray:
-        """Evaluate and return the first output only (a fresh 1-D array)."""
+        """Evaluate and return the first output (a fresh 1-D array)."""
         for buf, value in zip(self._in, args, strict=True):
             buf[:] = value
         self._trigger()

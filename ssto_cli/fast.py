@@ -156,6 +156,7 @@ class OutputModels:
     def __init__(self, model: AscentModel) -> None:
         self.model = model
         self._axial: dict[int, Compiled] = {}
+        self._flown_axial: dict[int, Compiled] = {}
         self._last: dict[str, tuple[tuple, OutputDerivatives]] = {}
 
     @cached_property
@@ -217,8 +218,7 @@ class OutputModels:
         return Compiled.from_expressions(f"level_axial_load_{mode}", [r, e, mass, eta], [outs])
 
     def _flown_axial_function(self, mode: int) -> Compiled:
-        key = -1 - mode
-        if key not in self._axial:
+        if mode not in self._flown_axial:
             m = self.model
             v, r, mass, alpha = (ca.SX.sym(n) for n in ("V", "r", "m", "alpha"))
             eta = ca.SX.sym("eta", 2)
@@ -226,9 +226,9 @@ class OutputModels:
             thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
             lift, drag = m.aerodynamic_forces(fc, alpha)
             axial, _ = m.load_factors(thrust, lift, drag, alpha, mass)
-            self._axial[key] = Compiled.from_expressions(
+            self._flown_axial[mode] = Compiled.from_expressions(
                 f"axial_load_{mode}", [v, r, mass, alpha, eta], [axial])
-        return self._axial[key]
+        return self._flown_axial[mode]
 
     def flown_axial_load(self, speed: float, radius: float, mass: float, alpha: float,
                          mode: int, eta_ab: float = 1.0, eta_r: float = 0.0) -> float:
@@ -280,12 +280,6 @@ class OutputModels:
             v = self._axial_function(mode).first(radius, energy, mass, (eta_ab, eta_r))
             return OutputDerivatives(float(v[0]), float(v[1]), float(v[2]))
         raise ValueError(f"unknown distinguished output {name!r}; expected one of {OUTPUTS}")
-
-    def level_alpha(self, radius: float, energy: float, mass: float, mode: int,
-                    eta_ab: float = 1.0, eta_r: float = 0.0) -> tuple[float, float]:
-        """(alpha_L, level-flight residual in N) used by the level axial load output."""
-        v = self._axial_function(mode).first(radius, energy, mass, (eta_ab, eta_r))
-        return float(v[3]), float(v[4])
 
 
 @dataclass(frozen=True)
