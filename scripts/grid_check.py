@@ -1,6 +1,6 @@
 """Solve the q_max x Q_max grid of the optimize issue and print one line per point.
 
-Usage: python scripts/grid_check.py [--out runs/grid.csv]
+Usage: python scripts/grid_check.py [--out runs/grid.csv] [--vehicle FILE] [--points q/Q,...]
 
 Each point is configs/paper.yaml with constraints.dynamic_pressure.limit = q_max, the initial
 dynamic pressure = q_max and constraints.heating.limit = Q_max. Each line also says which
@@ -64,34 +64,42 @@ def terminal_mode(arrays: dict, case, final_mach: float = 21.0) -> dict:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--vehicle", type=Path, default=None,
+                    help="a vehicle file in place of paper.yaml's")
+    ap.add_argument("--points", default=None,
+                    help="only these points, as q_max/Q_max pairs: 2000/400,1500/500")
     args = ap.parse_args()
     base = yaml.safe_load((ROOT / "configs" / "paper.yaml").read_text())
+    if args.vehicle is not None:
+        base["vehicle"] = dict(base["vehicle"], file=str(args.vehicle.resolve()))
+    points = [(q, heat) for q in Q_MAX for heat in HEAT_MAX]
+    if args.points:
+        points = [tuple(int(v) for v in p.split("/")) for p in args.points.split(",")]
     rows = []
-    for q in Q_MAX:
-        for heat in HEAT_MAX:
-            d = dict(base)
-            d["name"] = f"grid-q{q}-Q{heat}"
-            d["initial"] = dict(base["initial"], dynamic_pressure=f"{q} lbf/ft**2")
-            d["constraints"] = dict(base["constraints"])
-            d["constraints"]["dynamic_pressure"] = {"limit": f"{q} lbf/ft**2", "enabled": True}
-            d["constraints"]["heating"] = {"limit": f"{heat} BTU/ft**2/s", "enabled": True}
-            _, case = parse_case_text(yaml.safe_dump(d), ROOT / "configs" / "grid.yaml")
-            t0 = time.perf_counter()
-            o = run_optimize(case)
-            wall = time.perf_counter() - t0
-            kf = trajectory_key_figures({k: Series(v, "") for k, v in o.arrays.items()}, 21.0)
-            fuel = kf["fuel_to_mach21_kg"].value * C.G0 / C.LBF
-            row = {
-                "q_max_psf": q, "Q_max_btu": heat, "success": o.success,
-                "fuel_to_m21_lbf": round(fuel), "mass_in_orbit_kg": round(o.mass_in_orbit),
-                "iterations": o.solution.iterations, "wall_s": round(wall, 1),
-                "sequence": " > ".join(f"{a.constraint}" for a in o.arcs),
-                **terminal_mode(o.arrays, case),
-            }
-            rows.append(row)
-            print(row, flush=True)
-            if not o.success:
-                print("   ", o.message, flush=True)
+    for q, heat in points:
+        d = dict(base)
+        d["name"] = f"grid-q{q}-Q{heat}"
+        d["initial"] = dict(base["initial"], dynamic_pressure=f"{q} lbf/ft**2")
+        d["constraints"] = dict(base["constraints"])
+        d["constraints"]["dynamic_pressure"] = {"limit": f"{q} lbf/ft**2", "enabled": True}
+        d["constraints"]["heating"] = {"limit": f"{heat} BTU/ft**2/s", "enabled": True}
+        _, case = parse_case_text(yaml.safe_dump(d), ROOT / "configs" / "grid.yaml")
+        t0 = time.perf_counter()
+        o = run_optimize(case)
+        wall = time.perf_counter() - t0
+        kf = trajectory_key_figures({k: Series(v, "") for k, v in o.arrays.items()}, 21.0)
+        fuel = kf["fuel_to_mach21_kg"].value * C.G0 / C.LBF
+        row = {
+            "q_max_psf": q, "Q_max_btu": heat, "success": o.success,
+            "fuel_to_m21_lbf": round(fuel), "mass_in_orbit_kg": round(o.mass_in_orbit),
+            "iterations": o.solution.iterations, "wall_s": round(wall, 1),
+            "sequence": " > ".join(f"{a.constraint}" for a in o.arcs),
+            **terminal_mode(o.arrays, case),
+        }
+        rows.append(row)
+        print(row, flush=True)
+        if not o.success:
+            print("   ", o.message, flush=True)
     if args.out:
         with args.out.open("w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))

@@ -172,6 +172,20 @@ def test_error_estimate_falls_with_refinement_at_the_scheme_order():
     assert errs[0] / errs[1] > 8
 
 
+def test_a_path_overshoot_splits_its_segment_in_proportion_and_its_neighbours():
+    # a corner of the controls inside a segment: the overshoot falls as h, so a segment
+    # 6 times over the path tolerance is cut in 6, and its neighbours in two (the corner
+    # moves by up to a segment when solved again); a state error alone splits no neighbour
+    mesh = np.linspace(0.0, 1.0, 6)
+    quiet = np.zeros(5)
+    path = np.array([0.0, 0.0, 6e-3, 0.0, 0.0])
+    new = ocp.refine_mesh(mesh, quiet, 1e-6, 4, path, 1e-3)
+    counts = [int(np.sum((new > a + 1e-12) & (new < b - 1e-12))) + 1
+              for a, b in zip(mesh[:-1], mesh[1:], strict=True)]
+    assert counts == [1, 2, 6, 2, 1], counts
+    assert len(ocp.refine_mesh(mesh, quiet, 1e-6, 4, path * 0.5, 1e-2)) == len(mesh)
+
+
 def test_warm_start_on_the_same_mesh_takes_fewer_iterations():
     problem = _brachistochrone()
     guess = ocp.PhaseGuess(

@@ -23,7 +23,14 @@ def uniform_mesh(segments: int) -> np.ndarray:
     return np.linspace(0.0, 1.0, segments + 1)
 
 
-def refine_mesh(mesh: np.ndarray, errors: np.ndarray, tolerance: float, order: int) -> np.ndarray:
+def refine_mesh(
+    mesh: np.ndarray,
+    errors: np.ndarray,
+    tolerance: float,
+    order: int,
+    path_violations: np.ndarray | None = None,
+    path_tolerance: float = np.inf,
+) -> np.ndarray:
     """Split each segment whose error exceeds ``tolerance``.
 
     A segment of error e is split into ceil((e/tol)^(1/(order+1))) equal parts, at least two
@@ -32,23 +39,43 @@ def refine_mesh(mesh: np.ndarray, errors: np.ndarray, tolerance: float, order: i
     an error is usually a switch of the controls (a rocket burn starting, say), which moves by
     up to a segment when the problem is solved again on the finer mesh; without the
     neighbours it lands in a coarse segment and the error comes back.
+
+    A segment whose path constraint is violated between its points by v > ``path_tolerance``
+    (``path_violations``, relative) is split into ceil(v / path_tolerance) parts, two to
+    eight, and its neighbours are halved. Such an overshoot is a corner of the controls (the
+    entry to or exit from a constrained arc) inside the segment, which the quadratic control
+    interpolant rounds: its overshoot falls only as h, not as h^(p+1), and the corner moves
+    to the next segment as often as not when the problem is solved again.
     """
     errors = np.asarray(errors, float)
-    parts = np.ones(len(errors), dtype=int)
-    over = errors > tolerance
-    parts[over] = np.clip(
-        np.ceil((errors[over] / tolerance) ** (1.0 / (order + 1))), 2, 8
-    ).astype(int)
-    big = np.flatnonzero(errors > 10.0 * tolerance)
-    for k in np.concatenate([big - 1, big + 1]):
-        if 0 <= k < len(errors):
-            parts[k] = max(parts[k], 2)
+    parts = _parts(errors, tolerance, 1.0 / (order + 1), 10.0 * tolerance)
+    if path_violations is not None:
+        parts = np.maximum(
+            parts, _parts(np.asarray(path_violations, float), path_tolerance, 1.0, 0.0)
+        )
     new = [mesh[0]]
     for k in range(len(errors)):
         a, b = mesh[k], mesh[k + 1]
         new.extend(a + (b - a) * np.arange(1, parts[k]) / parts[k])
         new.append(b)
     return np.asarray(new)
+
+
+def _parts(
+    errors: np.ndarray, tolerance: float, power: float, neighbours_over: float
+) -> np.ndarray:
+    """Parts of each segment: ceil((e/tol)^power), 2 to 8, where e > tol.
+
+    The neighbours of a segment with e over both ``neighbours_over`` and tol get two at least.
+    """
+    parts = np.ones(len(errors), dtype=int)
+    over = errors > tolerance
+    parts[over] = np.clip(np.ceil((errors[over] / tolerance) ** power), 2, 8).astype(int)
+    big = np.flatnonzero(over & (errors > neighbours_over))
+    for k in np.concatenate([big - 1, big + 1]):
+        if 0 <= k < len(errors):
+            parts[k] = max(parts[k], 2)
+    return parts
 
 
 def solve(
@@ -86,7 +113,7 @@ def solve(
         Target relative local error of every segment; refinement stops below it.
     path_tolerance
         Largest relative path-constraint violation between collocation points; segments
-        above it are split too (their error counts as twice ``tolerance``).
+        above it are split too, in proportion to the violation (:func:`refine_mesh`).
     max_refinements
         Refinement passes after the first solve (0: no refinement, but errors are measured).
     max_nodes
@@ -187,12 +214,13 @@ def solve(
         if not sol.success or converged or it == max_refinements:
             break
         errors = [
-            np.where(
-                (v > path_tolerance) | spike_segments(ps, sp), np.maximum(e, 2.0 * tolerance), e
-            )
-            for e, v, ps, sp in zip(errors, path_viol, sol.phases, spikes, strict=True)
+            np.where(spike_segments(ps, sp), np.maximum(e, 2.0 * tolerance), e)
+            for e, ps, sp in zip(errors, sol.phases, spikes, strict=True)
         ]
-        new = [refine_mesh(m, e, tolerance, tr.order) for m, e in zip(meshes, errors, strict=True)]
+        new = [
+            refine_mesh(m, e, tolerance, tr.order, v, path_tolerance)
+            for m, e, v in zip(meshes, errors, path_viol, strict=True)
+        ]
         if max(len(m) for m in new) > max_nodes:
             sol.message += f"; mesh refinement stopped at the {max_nodes}-node limit"
             break
