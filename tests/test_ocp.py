@@ -186,6 +186,17 @@ def test_a_path_overshoot_splits_its_segment_in_proportion_and_its_neighbours():
     assert len(ocp.refine_mesh(mesh, quiet, 1e-6, 4, path * 0.5, 1e-2)) == len(mesh)
 
 
+def test_a_refined_mesh_is_graded():
+    # one segment cut in eight beside a long one: the long one is halved until it is at most
+    # four times its neighbour, and nothing else changes
+    mesh = np.array([0.0, 0.1, 1.0])
+    new = ocp.refine_mesh(mesh, np.array([0.05, 0.0]), 1e-6, 4)
+    h = np.diff(new)
+    assert np.all(h[1:] <= 4 * h[:-1] * (1 + 1e-9)) and np.all(h[:-1] <= 4 * h[1:] * (1 + 1e-9))
+    assert np.count_nonzero(new <= 0.1 + 1e-12) == 9  # the cut segment: 8 parts
+    assert new[-1] == 1.0 and len(new) > 10
+
+
 def test_warm_start_on_the_same_mesh_takes_fewer_iterations():
     problem = _brachistochrone()
     guess = ocp.PhaseGuess(

@@ -46,6 +46,9 @@ def refine_mesh(
     entry to or exit from a constrained arc) inside the segment, which the quadratic control
     interpolant rounds: its overshoot falls only as h, not as h^(p+1), and the corner moves
     to the next segment as often as not when the problem is solved again.
+
+    The refined mesh is then graded (:func:`graded`, no segment over :data:`GRADING` times a
+    neighbour).
     """
     errors = np.asarray(errors, float)
     parts = _parts(errors, tolerance, 1.0 / (order + 1), 10.0 * tolerance)
@@ -53,12 +56,41 @@ def refine_mesh(
         parts = np.maximum(
             parts, _parts(np.asarray(path_violations, float), path_tolerance, 1.0, 0.0)
         )
+    return graded(_split(np.asarray(mesh, float), parts), GRADING)
+
+
+GRADING = 4.0
+"""Largest ratio of a refined mesh's segment to its neighbour (:func:`graded`)."""
+
+
+def _split(mesh: np.ndarray, parts: np.ndarray) -> np.ndarray:
     new = [mesh[0]]
-    for k in range(len(errors)):
+    for k in range(len(parts)):
         a, b = mesh[k], mesh[k + 1]
         new.extend(a + (b - a) * np.arange(1, parts[k]) / parts[k])
         new.append(b)
     return np.asarray(new)
+
+
+def graded(mesh: np.ndarray, ratio: float) -> np.ndarray:
+    """``mesh`` with every segment halved until none is over ``ratio`` times a neighbour.
+
+    A refinement that cuts one segment in eight leaves its neighbours eight times as long or
+    more; a control corner the next solve moves by a segment then lands in a coarse one and
+    its error or overshoot comes back (seen on the terminal climb: a corner of the rocket's
+    throttle at the 1 g limit moving out of 0.12 s segments into a 3.5 s one). Grading the
+    mesh bounds what that move can cost.
+    """
+    mesh = np.asarray(mesh, float)
+    while True:
+        h = np.diff(mesh)
+        if len(h) < 2:
+            return mesh
+        nearest = np.minimum(np.append(h[1:], np.inf), np.insert(h[:-1], 0, np.inf))
+        over = h > ratio * nearest * (1.0 + 1e-9)
+        if not over.any():
+            return mesh
+        mesh = _split(mesh, np.where(over, 2, 1))
 
 
 def _parts(
