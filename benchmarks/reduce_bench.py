@@ -202,7 +202,7 @@ def optimize_from_slow(repeat: int) -> None:
     model = AscentModel(case.vehicle, standard_atmosphere())
     a = reduced_trajectory(case, model, order=1).arrays
     prob = ascent.build_ascent(case, model)
-    guesses = ascent.guess_with_climb(prob, a["time"], a["velocity"], a["flight_path_angle"],
+    guesses = ascent.guess_with_climb(prob, a["time"], a["speed"], a["flight_path_angle"],
                                       a["altitude"], a["mass"], a["alpha"], a["mode"])
     cold_t, cold_i, warm_t, warm_i = [], [], [], []
     for _ in range(repeat):

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
+from typer.core import TyperArgument, TyperCommand
 
 from ssto_cli import __version__
 from ssto_cli.runtime import EXIT_INTERRUPTED
@@ -84,7 +85,43 @@ field; nothing is written); 3 internal error (a bug; a traceback is printed); 13
 Tables and JSON go to stdout; progress and warnings go to stderr.
 """
 
-app = typer.Typer(
+class _MetavarArgument(TyperArgument):
+    """An argument shown by its metavar alone (``RESULT.h5...``).
+
+    Typer prints an argument's Python type beside its metavar in the help (``<path>``,
+    ``<list[Path]>``) and braces it in the usage line (``{CASE.yaml}``); the metavar already
+    says what to give.
+    """
+
+    def display_type_rich(self, ctx: Any) -> str | None:  # noqa: D102
+        return None if self.metavar is not None else super().display_type_rich(ctx)
+
+    def _usage_display_name(self) -> str:
+        name = self.display_name_raw
+        if self.nargs != 1 and not name.endswith("..."):
+            name += "..."
+        return name if self.required else f"[{name}]"
+
+
+class _Command(TyperCommand):
+    """A command whose arguments are :class:`_MetavarArgument`."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        for param in self.params:
+            if type(param) is TyperArgument:
+                param.__class__ = _MetavarArgument
+
+
+class _App(typer.Typer):
+    """``typer.Typer`` whose commands are :class:`_Command` unless told otherwise."""
+
+    def command(self, *args: Any, cls: type[TyperCommand] | None = None,
+                **kwargs: Any) -> Any:  # noqa: D102
+        return super().command(*args, cls=cls or _Command, **kwargs)
+
+
+app = _App(
     name="ssto",
     help=_HELP,
     no_args_is_help=True,
@@ -409,7 +446,7 @@ def _finish_run(result: Result, out: Path | None, loaded: LoadedCase, plot_dir: 
 
         lim = enabled_limits(loaded.case)
         run = (label, {k: s.values for k, s in result.arrays.items()})
-        plots.plot_altitude_velocity(plot_dir / "altitude_velocity.png", [run],
+        plots.plot_altitude_speed(plot_dir / "altitude_speed.png", [run],
                                      lim["dynamic_pressure"], lim["heating"], title=title)
         plots.plot_constraints(plot_dir / "constraints.png", [run], lim)
         plots.plot_controls(plot_dir / "controls.png", [run])
@@ -508,9 +545,9 @@ def reduce(
     out: Annotated[Path | None, typer.Option("--out", "-o", metavar="RESULT.h5",
                                              help="Result file (default: under runs/).")] = None,
     order: Annotated[int | None, typer.Option(
-        "--order", min=0, max=1, show_default="the case's guidance.manifold_order",
+        "--order", metavar="0|1", min=0, max=1, show_default="the case's guidance.manifold_order",
         help="Slow-manifold order: 0 (gamma_s = 0) or 1 (gamma_s = gamma_1, Eq. 23a).")] = None,
-    steps: Annotated[int, typer.Option("--steps", min=10, max=5000,
+    steps: Annotated[int, typer.Option("--steps", metavar="N", min=10, max=5000,
                                        help="Energy steps of the march.")] = 240,
     plot: Annotated[Path | None, typer.Option("--plot", metavar="DIR", help=_PLOT_HELP)] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q",
@@ -611,7 +648,7 @@ def guide(
     out: Annotated[Path | None, typer.Option("--out", "-o", metavar="RESULT.h5",
                                              help="Result file (default: under runs/).")] = None,
     plot: Annotated[Path | None, typer.Option("--plot", metavar="DIR", help=_PLOT_HELP)] = None,
-    steps: Annotated[int, typer.Option("--steps", min=10, max=5000,
+    steps: Annotated[int, typer.Option("--steps", metavar="N", min=10, max=5000,
                                        help="Energy steps of the slow trajectory the guidance "
                                             "follows.")] = 240,
     slow: Annotated[Path | None, typer.Option(
@@ -907,7 +944,7 @@ def montecarlo(
         help="Campaign directory (default: runs/montecarlo-<case>-seed<S>); a rerun resumes "
              "it.")] = None,
     plot: Annotated[Path | None, typer.Option("--plot", metavar="DIR", help=_PLOT_HELP)] = None,
-    steps: Annotated[int, typer.Option("--steps", min=10, max=5000,
+    steps: Annotated[int, typer.Option("--steps", metavar="N", min=10, max=5000,
                                        help="Energy steps of the slow trajectory the guidance "
                                             "follows.")] = 240,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as one JSON "

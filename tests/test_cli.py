@@ -108,6 +108,31 @@ def test_help_teaches_commands_and_exit_codes():
     assert runner.invoke(app, ["sweep", "--help"]).exit_code == 0
 
 
+_TYPE_LEAK = re.compile(r"<(?:list\[|tuple\[|path\b|Path\b|file\b|int\b|float\b|text\b|"
+                        r"str\b|bool\b|[a-z]+ range\b)")
+
+
+def test_help_of_every_command_shows_metavars_not_python_types():
+    import typer.main
+
+    commands = typer.main.get_command(app).commands  # type: ignore[attr-defined]
+    assert {"compare", "optimize", "sweep", "export", "montecarlo"} <= set(commands)
+    for name, command in commands.items():
+        res = runner.invoke(app, [name, "--help"], terminal_width=200)
+        assert res.exit_code == 0, name
+        text = res.stdout
+        usage = next(line for line in text.splitlines() if line.startswith("Usage:"))
+        assert "{" not in usage and "<" not in usage, (name, usage)
+        assert not _TYPE_LEAK.search(text), (name, _TYPE_LEAK.search(text).group(0))
+        ctx = command.context_class(command, info_name=name)
+        for param in command.params:  # what Typer would print beside the parameter
+            shown = param.display_type(ctx) if hasattr(param, "display_type") else None
+            if shown and param.metavar:
+                assert shown not in text, (name, param.name, shown)
+    usage = runner.invoke(app, ["compare", "--help"]).stdout.splitlines()[0]
+    assert usage.endswith("compare [OPTIONS] RESULT.h5..."), usage
+
+
 def test_version_in_process():
     res = runner.invoke(app, ["--version"])
     assert res.exit_code == 0

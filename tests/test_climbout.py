@@ -48,12 +48,12 @@ def test_climbout_from_the_heating_arc_reaches_the_edge_on_the_transfer(orbit_fl
     # the apogee at the edge is on the orbit, within the case's tolerance (1 n.mi.)
     err = r.summary["apogee_error_m"].value
     assert abs(err) < NMI
-    ra = orbit.apogee_radius(a["velocity"][-1], a["flight_path_angle"][-1],
+    ra = orbit.apogee_radius(a["speed"][-1], a["flight_path_angle"][-1],
                              a["altitude"][-1] + 6378137.0)
     assert ra - 6378137.0 == pytest.approx(r.summary["apogee_altitude_m"].value, abs=1.0)
     assert r.summary["apogee_altitude_m"].value == pytest.approx(100 * NMI, abs=NMI)
     # mass in orbit is Eq. (4) at the edge state
-    m_orbit = float(orbit.mass_in_orbit(a["mass"][-1], a["velocity"][-1],
+    m_orbit = float(orbit.mass_in_orbit(a["mass"][-1], a["speed"][-1],
                                         a["flight_path_angle"][-1], 6378137.0 + edge,
                                         6378137.0 + 100 * NMI, 450.0))
     assert r.summary["mass_in_orbit_kg"].value == pytest.approx(m_orbit, rel=1e-9)
@@ -65,7 +65,7 @@ def test_climbout_from_the_heating_arc_reaches_the_edge_on_the_transfer(orbit_fl
     climb = a["controller"] == CLIMBOUT_CONTROLLER
     assert a["throttle_airbreather"][climb][-1] == 0.0
     assert np.all(np.diff(a["mass"][climb]) <= 0.0)
-    assert (out.parent / "figures" / "altitude_velocity.png").is_file()
+    assert (out.parent / "figures" / "altitude_speed.png").is_file()
 
 
 def test_show_json_has_the_contract_keys_of_a_flight_to_orbit(orbit_flight):

@@ -55,7 +55,7 @@ def ascent(fuel_scale: float = 1.0, kind: str = "optimize", record: CaseRecord |
     heating[t > 900.0] = 1.5 * HEAT_LIMIT
     arrays = {
         "time": Series(t, "s"), "mach": Series(mach, "1"), "mass": Series(mass, "kg"),
-        "velocity": Series(300.0 * mach, "m/s"), "altitude": Series(13_000.0 + 2_000.0 * mach, "m"),
+        "speed": Series(300.0 * mach, "m/s"), "altitude": Series(13_000.0 + 2_000.0 * mach, "m"),
         "dynamic_pressure": Series(q, "Pa"), "axial_load": Series(axial, "g0"),
         "normal_load": Series(0.5 * np.ones_like(t), "g0"), "heating": Series(heating, "W/m**2"),
     }
@@ -186,7 +186,7 @@ def test_cli_plots_what_the_results_support(tmp_path):
     res = runner.invoke(app, ["compare", str(a), str(b), "--plot", str(figs), "--json"])
     assert res.exit_code == 0, res.output
     written = sorted(p.name for p in figs.glob("*.png"))
-    assert written == ["fig2_altitude_velocity.png", "fig3_reduced_full.png",
+    assert written == ["fig2_altitude_speed.png", "fig3_reduced_full.png",
                        "fig6_constraints.png"]
     doc = json.loads(res.stdout)
     assert set(doc["figures"]["skipped"]) == {"fig4_dynamic_pressure", "fig5_slow_manifold"}
@@ -202,7 +202,7 @@ def test_cli_plots_what_the_results_support(tmp_path):
     res = runner.invoke(app, ["compare", str(tmp_path / "g.h5"), "--plot", str(figs2)])
     assert res.exit_code == 0, res.output
     assert sorted(p.name for p in figs2.glob("*.png")) == [
-        "fig2_altitude_velocity.png", "fig4_dynamic_pressure.png", "fig5_slow_manifold.png",
+        "fig2_altitude_speed.png", "fig4_dynamic_pressure.png", "fig5_slow_manifold.png",
         "fig6_constraints.png"]
     assert "skipped fig3_reduced_full: needs a reduce and an optimize result" in res.stderr
 

@@ -60,7 +60,7 @@ def test_small_guided_flight_through_the_cli_reaches_its_end_within_its_limits(q
     m = r.arrays["mass"].values
     assert fuel == pytest.approx(m[0] - m[-1], rel=1e-9) and fuel > 0
     figures = sorted(p.name for p in (out.parent / "figures").glob("*.png"))
-    assert figures == ["altitude_velocity.png", "constraints.png", "controls.png",
+    assert figures == ["altitude_speed.png", "constraints.png", "controls.png",
                        "dynamic_pressure.png", "slow_manifold.png"]
 
 

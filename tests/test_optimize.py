@@ -53,7 +53,7 @@ def test_quick_case_converges_through_the_cli(quick_result):
         assert f["trajectory/altitude"].attrs["units"] == "m"
         assert h[-1] == pytest.approx(case.target.atmosphere_edge, rel=1e-9)
         assert f["trajectory/mach"][:].max() > 21
-    for name in ("altitude_velocity.png", "constraints.png", "controls.png"):
+    for name in ("altitude_speed.png", "constraints.png", "controls.png"):
         assert (plots / name).stat().st_size > 10_000
 
 
@@ -174,6 +174,6 @@ def test_full_and_reduced_order_agree_on_the_quick_case(quick_result, tmp_path):
     b = {k: s.values for k, s in slow.arrays.items()}
     cut = int(np.argmax(a["mach"] >= 21))
     for v in (2500.0, 3500.0, 4500.0):  # on the 1 g arc
-        gap = (np.interp(v, a["velocity"][:cut], a["altitude"][:cut])
+        gap = (np.interp(v, a["speed"][:cut], a["altitude"][:cut])
                - np.interp(v, b["velocity"], b["altitude"]))
         assert abs(gap) < 100.0, (v, gap)

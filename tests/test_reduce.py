@@ -47,7 +47,7 @@ def test_gamma_1_matches_the_slope_of_r_o_along_the_trajectory(first_order):
     """Eq. (23a): V gamma_1 = dr_o/dt along the slow trajectory (chain rule)."""
     _, out = first_order
     a = {k: s.values for k, s in read_result(out).arrays.items()}
-    t, h, v, g = a["time"], a["altitude"], a["velocity"], a["flight_path_angle"]
+    t, h, v, g = a["time"], a["altitude"], a["speed"], a["flight_path_angle"]
     slope = np.gradient(h, t) / v
     # compare away from the arc junctions, where r_o(E) has a kink
     act = a["active_constraint"]

@@ -244,3 +244,34 @@ def test_time_is_the_dimension_scale_of_the_trajectory(tmp_path):
             assert ds.attrs["long_name"] and "units" in ds.attrs
     back = read_result(path)  # and the file still reads back the same
     assert set(back.arrays) == set(synthetic_result().arrays)
+
+
+def _write_format_1(path):
+    """A result file as format 1 wrote it: the speed V stored as ``trajectory/velocity``."""
+    original = synthetic_result()
+    v = np.linspace(900.0, 6200.0, original.arrays["time"].values.size)
+    original.arrays["speed"] = Series(v, "m/s", "speed V")
+    write_result(path, original)
+    with h5py.File(path, "r+") as f:
+        f.move("trajectory/speed", "trajectory/velocity")
+        f.attrs["format_version"] = np.int64(1)
+    return v
+
+
+def test_a_format_1_file_reads_its_velocity_as_speed(tmp_path):
+    path = tmp_path / "old.h5"
+    v = _write_format_1(path)
+    with h5py.File(path, "r") as f:
+        assert "velocity" in f["trajectory"] and "speed" not in f["trajectory"]
+    back = read_result(path)
+    assert "velocity" not in back.arrays
+    np.testing.assert_array_equal(back.arrays["speed"].values, v)
+    assert back.arrays["speed"].units == "m/s"
+    assert list(back.arrays)[-1] == "speed"  # the file's order kept
+
+
+def test_a_current_file_keeps_an_array_named_velocity(tmp_path):
+    original = synthetic_result()
+    original.arrays["velocity"] = Series(np.ones(original.arrays["time"].values.size), "m/s")
+    back = read_result(write_result(tmp_path / "new.h5", original))
+    assert "velocity" in back.arrays and "speed" not in back.arrays

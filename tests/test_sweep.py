@@ -248,7 +248,7 @@ def test_warm_start_guesses_split_at_the_mode_change():
     t = np.arange(10.0)
     mode = np.array([0, 0, 0, 0, 1, 1, 1, 1, 1, 1], float)
     arrays = {k: t * (i + 1) for i, k in enumerate(
-        ("velocity", "flight_path_angle", "altitude", "mass", "alpha", "throttle_airbreather",
+        ("speed", "flight_path_angle", "altitude", "mass", "alpha", "throttle_airbreather",
          "throttle_rocket"))}
     arrays.update(time=t, mode=mode)
     ramjet, scramjet = warm_start_guesses(arrays, 2)

@@ -85,7 +85,7 @@ class CampaignContext:
     def __post_init__(self) -> None:
         a = self.slow.arrays
         v0 = float(self.case.initial.velocity)
-        v1 = float(np.interp(self.case.target.final_mach, a["mach"], a["velocity"]))
+        v1 = float(np.interp(self.case.target.final_mach, a["mach"], a["speed"]))
         self.envelope_speeds = np.linspace(v0, v1, ENVELOPE_POINTS)
 
     @property
@@ -219,7 +219,7 @@ def fly_run(ctx: CampaignContext, run: int) -> dict[str, Any]:
     for name, x in profiles.items():
         for h in PROFILE_TABLE_ALTITUDES:
             inputs[f"atmosphere.{name}_{h / 1000:.0f}km"] = float(np.interp(h, PROFILE_GRID, x))
-    v = np.maximum.accumulate(arrays["velocity"])
+    v = np.maximum.accumulate(arrays["speed"])
     alt = np.interp(ctx.envelope_speeds, v, arrays["altitude"], left=np.nan, right=np.nan)
     return {
         "fingerprint": ctx.fingerprint, "run": run, "success": bool(flight.success),

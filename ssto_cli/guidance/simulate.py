@@ -327,7 +327,7 @@ def flight_arrays(model: AscentModel, samples: dict[str, np.ndarray],
     planned = guidance_model or model
     slow_q = planned.atmosphere.density(s["slow_altitude"]) * (e + model.mu / r_s)
     out = {
-        "time": s["time"], "altitude": r - model.earth_radius, "velocity": v,
+        "time": s["time"], "altitude": r - model.earth_radius, "speed": v,
         "flight_path_angle": gam, "mass": m, "energy": e, "mach": fc.mach,
         "dynamic_pressure": fc.dynamic_pressure, "heating": model.heating_rate(v, r),
         "axial_load": axial, "normal_load": normal, "alpha": alpha, "lift": lift,

@@ -7,7 +7,7 @@ key figures, the case text that produced it and provenance (versions, command li
 :func:`write_result` writes it to a temporary file next to the target and renames it into
 place, so an interrupted run never leaves a half-written file under the final name.
 
-Layout (``format_version`` 1; also in ``docs/cli.md``)::
+Layout (``format_version`` 2; also in ``docs/cli.md``)::
 
     /                      attrs: kind, success, status, message, format_version
     /case                  attrs: name, path, sha256, yaml (the case file, verbatim)
@@ -21,6 +21,9 @@ Layout (``format_version`` 1; also in ``docs/cli.md``)::
 
 Units are SI strings (``"m"``, ``"kg"``, ``"Pa"``, ``"W/m**2"``, ``"rad"``), ``"g0"`` for
 load factors and ``"1"`` for dimensionless values.
+
+Files of an earlier layout are read in today's names (:data:`RENAMED`): format 1 called the
+speed V ``velocity``; :func:`read_result` returns it as ``speed``.
 """
 
 from __future__ import annotations
@@ -52,6 +55,7 @@ from ssto_cli.results.record import (
 
 __all__ = [
     "FORMAT_VERSION",
+    "RENAMED",
     "RESERVED_GROUPS",
     "STANDARD_TRAJECTORY",
     "CaseRecord",
@@ -70,8 +74,22 @@ __all__ = [
     "write_result",
 ]
 
-FORMAT_VERSION: Final[int] = 1
+FORMAT_VERSION: Final[int] = 2
 """Version of the file layout; raised when a name or meaning changes."""
+
+RENAMED: Final[dict[int, dict[str, str]]] = {1: {"velocity": "speed"}}
+"""Trajectory arrays renamed since a format version: old name -> today's, by the last version
+that used the old name. :func:`read_result` reads older files in today's names."""
+
+
+def _current_names(arrays: dict[str, Series], version: int) -> dict[str, Series]:
+    """``arrays`` of a file of format ``version`` under today's names (order kept)."""
+    renamed: dict[str, str] = {}
+    for since, names in RENAMED.items():
+        if version <= since:
+            renamed.update(names)
+    return {renamed.get(name, name) if renamed.get(name) not in arrays else name: series
+            for name, series in arrays.items()}
 
 
 class ResultFileError(Exception):
@@ -372,7 +390,7 @@ def _read_layout(h5: Any, path: Path) -> Result:
             wall_time_s=float(wall),
             extra={k: str(v) for k, v in p.items()},
         )
-    arrays = _read_series_group(_group(h5, "trajectory"))
+    arrays = _current_names(_read_series_group(_group(h5, "trajectory")), version)
     summary: dict[str, SummaryValue] = {}
     for name, item in _group(h5, "summary").items():
         if isinstance(item, h5py.Group):

@@ -415,7 +415,7 @@ def trajectory_arrays(ap: AscentProblem, solution: ocp.Solution, per_segment: in
         axial, normal = model.load_factors(f.thrust, f.lift, f.drag, alpha, m)
         values = {
             "time": t,
-            "velocity": v,
+            "speed": v,
             "flight_path_angle": gam,
             "altitude": h,
             "mass": m,

@@ -170,7 +170,7 @@ def _starting_guesses(case: Case, model: AscentModel, ap: ascent.AscentProblem):
     if rt.success:
         a = rt.arrays
         yield "slow trajectory", ascent.guess_with_climb(
-            ap, a["time"], a["velocity"], a["flight_path_angle"], a["altitude"], a["mass"],
+            ap, a["time"], a["speed"], a["flight_path_angle"], a["altitude"], a["mass"],
             a["alpha"], a["mode"],
         )
 
@@ -186,7 +186,7 @@ def initial_meshes(case: Case, n_phases: int) -> list[np.ndarray]:
     return [ocp.uniform_mesh(n) for n in per_phase]
 
 
-WARM_START_ARRAYS = ("time", "velocity", "flight_path_angle", "altitude", "mass", "alpha",
+WARM_START_ARRAYS = ("time", "speed", "flight_path_angle", "altitude", "mass", "alpha",
                      "throttle_airbreather", "throttle_rocket", "mode")
 """Trajectory arrays of an optimize result that :func:`warm_start_guesses` reads."""
 
@@ -221,7 +221,7 @@ def warm_start_guesses(arrays: dict[str, np.ndarray], n_phases: int) -> list[ocp
         raise ValueError(f"the trajectory has {len(starts) - 1} engine phases; the case has "
                          f"{n_phases}")
     t = np.asarray(arrays["time"])
-    x = np.vstack([arrays[k] for k in ("velocity", "flight_path_angle", "altitude", "mass")])
+    x = np.vstack([arrays[k] for k in ("speed", "flight_path_angle", "altitude", "mass")])
     u = np.vstack([arrays[k] for k in ("alpha", "throttle_airbreather", "throttle_rocket")])
     guesses = []
     for k in range(n_phases):

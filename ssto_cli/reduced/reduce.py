@@ -174,7 +174,7 @@ def reduced_trajectory(
             gamma, _, r_m = _first_order_from(model, e, m, sc, found[:4])
         fl = sc.flight
         row = {
-            "time": t, "energy": e, "mass": m, "altitude": sc.altitude, "velocity": v,
+            "time": t, "energy": e, "mass": m, "altitude": sc.altitude, "speed": v,
             "flight_path_angle": gamma, "lift": float(f.lift), "alpha": sc.alpha,
             "throttle_airbreather": sc.eta_ab, "throttle_rocket": sc.eta_r,
             "mode": float(sc.mode), "active_constraint": ACTIVE_CODES[sc.active],

@@ -6,7 +6,7 @@ the figures written and, for each one skipped, why:
 ========  =====================================  ============================================
 file      like the paper's                       needs
 ========  =====================================  ============================================
-fig2      Fig. 2: altitude against velocity      any result with altitude and velocity
+fig2      Fig. 2: altitude against speed      any result with altitude and speed
           with the q and Q corridor
 fig3      Fig. 3: reduced against full order     a reduce and an optimize result
 fig4      Fig. 4: dynamic-pressure response      a guide result (q against time, with the
@@ -17,7 +17,7 @@ fig6      Fig. 6: constraints along the ascent,  any result with a constraint ar
 ========  =====================================  ============================================
 
 Units on the axes are the paper's (1000 ft, 1000 ft/s, lbf/ft^2), as in
-:mod:`ssto_cli.report.plots`, whose altitude-velocity figure is reused for Fig. 2.
+:mod:`ssto_cli.report.plots`, whose altitude-speed figure is reused for Fig. 2.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ssto_cli.model import constants
-from ssto_cli.report.plots import _pyplot, _save, plot_altitude_velocity
+from ssto_cli.report.plots import _pyplot, _save, plot_altitude_speed
 
 if TYPE_CHECKING:
     from ssto_cli.batch.compare import ComparedRun
@@ -40,7 +40,7 @@ __all__ = [
 ]
 
 FIGURES: dict[str, str] = {
-    "fig2_altitude_velocity": "altitude against velocity with the q/Q corridor (Fig. 2)",
+    "fig2_altitude_speed": "altitude against speed with the q/Q corridor (Fig. 2)",
     "fig3_reduced_full": "reduced against full order (Fig. 3)",
     "fig4_dynamic_pressure": "dynamic-pressure response against time (Fig. 4)",
     "fig5_slow_manifold": "slow-manifold tracking: altitude and slow altitude (Fig. 5)",
@@ -57,7 +57,7 @@ def _has(run: ComparedRun, *names: str) -> bool:
 
 
 def _fig3(path: Path, reduced: Sequence[ComparedRun], full: ComparedRun) -> Path:
-    """Altitude against velocity of reduced and full order, and their difference at equal speed.
+    """Altitude against speed of reduced and full order, and their difference at equal speed.
 
     The difference is taken over the full-order ascent up to its largest speed (before the
     climb-out) and up to the final Mach number.
@@ -67,16 +67,16 @@ def _fig3(path: Path, reduced: Sequence[ComparedRun], full: ComparedRun) -> Path
                                  gridspec_kw={"height_ratios": [3, 1.4]})
     f = full.arrays
     final_mach = full.facts.final_mach if np.isfinite(full.facts.final_mach) else 21.0
-    i_top = int(np.argmax(f["velocity"]))
-    v_f, h_f, m_f = f["velocity"][: i_top + 1], f["altitude"][: i_top + 1], f["mach"][: i_top + 1]
+    i_top = int(np.argmax(f["speed"]))
+    v_f, h_f, m_f = f["speed"][: i_top + 1], f["altitude"][: i_top + 1], f["mach"][: i_top + 1]
     v_end = float(np.interp(final_mach, m_f, v_f)) if m_f[-1] >= final_mach else float(v_f[-1])
-    ax.plot(f["velocity"] / _KFT, f["altitude"] / _KFT, lw=1.8, label=f"full order ({full.label})")
+    ax.plot(f["speed"] / _KFT, f["altitude"] / _KFT, lw=1.8, label=f"full order ({full.label})")
     for run in reduced:
         r = run.arrays
-        ax.plot(r["velocity"] / _KFT, r["altitude"] / _KFT, lw=1.4, ls="--",
+        ax.plot(r["speed"] / _KFT, r["altitude"] / _KFT, lw=1.4, ls="--",
                 label=f"reduced order ({run.label})")
-        v = np.linspace(float(max(v_f[0], r["velocity"][0])), v_end, 300)
-        dh = np.interp(v, r["velocity"], r["altitude"]) - np.interp(v, v_f, h_f)
+        v = np.linspace(float(max(v_f[0], r["speed"][0])), v_end, 300)
+        dh = np.interp(v, r["speed"], r["altitude"]) - np.interp(v, v_f, h_f)
         dx.plot(v / _KFT, dh / _KFT, lw=1.3, label=run.label)
     ax.set_ylabel("altitude (1000 ft)")
     ax.set_title("Reduced- against full-order ascent (cf. Fig. 3)")
@@ -84,7 +84,7 @@ def _fig3(path: Path, reduced: Sequence[ComparedRun], full: ComparedRun) -> Path
     ax.legend(fontsize=8)
     dx.axhline(0.0, color="k", lw=0.6)
     dx.set_ylabel("reduced - full\n(1000 ft)")
-    dx.set_xlabel("velocity (1000 ft/s)")
+    dx.set_xlabel("speed (1000 ft/s)")
     dx.grid(alpha=0.3)
     return _save(plt, fig, path)
 
@@ -217,15 +217,15 @@ def comparison_figures(
     """
     written: dict[str, Path] = {}
     skipped: dict[str, str] = {}
-    flown = [r for r in runs if _has(r, "velocity", "altitude")]
+    flown = [r for r in runs if _has(r, "speed", "altitude")]
     if flown:
         lim = flown[0].facts.limits
-        written["fig2_altitude_velocity"] = plot_altitude_velocity(
-            directory / "fig2_altitude_velocity.png", [(r.label, r.arrays) for r in flown],
+        written["fig2_altitude_speed"] = plot_altitude_speed(
+            directory / "fig2_altitude_speed.png", [(r.label, r.arrays) for r in flown],
             lim.get("dynamic_pressure"), lim.get("heating"),
-            title="Altitude against velocity (cf. Fig. 2)")
+            title="Altitude against speed (cf. Fig. 2)")
     else:
-        skipped["fig2_altitude_velocity"] = "no result has altitude and velocity arrays"
+        skipped["fig2_altitude_speed"] = "no result has altitude and speed arrays"
     reduced = [r for r in flown if r.result.kind == "reduce"]
     full = [r for r in flown if r.result.kind == "optimize" and _has(r, "mach")]
     if reduced and full:

@@ -1,7 +1,7 @@
 """Figures of a dispersion campaign (``ssto montecarlo --plot DIR``), in the paper's units.
 
 * ``histograms.png``: fuel to the final Mach number and the overshoot of each limit;
-* ``envelope.png``: altitude against velocity, the 1-99 % and 10-90 % bands and the median
+* ``envelope.png``: altitude against speed, the 1-99 % and 10-90 % bands and the median
   of the runs over the nominal flight, with the q and Q boundary lines;
 * ``drivers.png``: each overshoot against the drawn input with the largest rank correlation.
 """
@@ -62,7 +62,7 @@ def plot_histograms(path: Path, records: Sequence[Mapping[str, Any]], nominal_fu
 def plot_envelope(path: Path, speeds: np.ndarray, altitudes: np.ndarray,
                   nominal: Mapping[str, np.ndarray], q_max: float | None,
                   heating_max: float | None) -> Path:
-    """Percentile bands of altitude against velocity over the nominal flight and the limits."""
+    """Percentile bands of altitude against speed over the nominal flight and the limits."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 5.5))
     v = speeds / _KFPS
@@ -71,15 +71,15 @@ def plot_envelope(path: Path, speeds: np.ndarray, altitudes: np.ndarray,
     ax.fill_between(v, p[0], p[4], color="C0", alpha=0.2, lw=0, label="1-99 % of runs")
     ax.fill_between(v, p[1], p[3], color="C0", alpha=0.35, lw=0, label="10-90 %")
     ax.plot(v, p[2], color="C0", lw=1, label="median")
-    ax.plot(np.asarray(nominal["velocity"]) / _KFPS, np.asarray(nominal["altitude"]) / _KFT,
+    ax.plot(np.asarray(nominal["speed"]) / _KFPS, np.asarray(nominal["altitude"]) / _KFT,
             "k", lw=1.2, label="nominal flight")
     line = np.linspace(max(float(speeds[0]), 300.0), float(speeds[-1]), 200)
     for key, (vv, h) in corridor_lines(q_max, heating_max, line).items():
         ax.plot(vv / _KFPS, h / _KFT, "k--" if key == "q" else "k:", lw=0.9,
                 label="q limit" if key == "q" else "Q limit")
-    ax.set_xlabel("velocity (1000 ft/s)")
+    ax.set_xlabel("speed (1000 ft/s)")
     ax.set_ylabel("altitude (1000 ft)")
-    ax.set_title("Altitude-velocity envelope of the campaign")
+    ax.set_title("Altitude-speed envelope of the campaign")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return _save(plt, fig, path)

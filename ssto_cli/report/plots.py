@@ -15,7 +15,7 @@ import numpy as np
 
 from ssto_cli.model import constants
 
-__all__ = ["corridor_lines", "plot_altitude_velocity", "plot_constraints", "plot_controls"]
+__all__ = ["corridor_lines", "plot_altitude_speed", "plot_constraints", "plot_controls"]
 
 _KFT = 1000.0 * constants.FT
 _KFPS = 1000.0 * constants.FT
@@ -67,21 +67,21 @@ def corridor_lines(
     return out
 
 
-def plot_altitude_velocity(
+def plot_altitude_speed(
     path: Path,
     runs: Sequence[tuple[str, Mapping[str, np.ndarray]]],
     q_max: float | None = None,
     heating_max: float | None = None,
-    title: str = "Altitude against velocity",
+    title: str = "Altitude against speed",
 ) -> Path:
-    """Altitude against velocity of one or more runs with the q and Q boundaries (Fig. 2).
+    """Altitude against speed of one or more runs with the q and Q boundaries (Fig. 2).
 
     Parameters
     ----------
     path
         The PNG to write.
     runs
-        (label, arrays) pairs; arrays hold ``velocity`` (m/s) and ``altitude`` (m).
+        (label, arrays) pairs; arrays hold ``speed`` (m/s) and ``altitude`` (m).
     q_max, heating_max
         Limits whose boundaries to draw (Pa, W/m^2), or None.
     title
@@ -89,8 +89,8 @@ def plot_altitude_velocity(
     """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 5.5))
-    vmax = max(float(np.nanmax(a["velocity"])) for _, a in runs)
-    vmin = min(float(np.nanmin(a["velocity"])) for _, a in runs)
+    vmax = max(float(np.nanmax(a["speed"])) for _, a in runs)
+    vmin = min(float(np.nanmin(a["speed"])) for _, a in runs)
     speeds = np.linspace(max(vmin, 300.0), vmax, 200)
     styles = {"q": ("k--", "q = {:.0f} lbf/ft$^2$"), "Q": ("k:", "Q = {:.0f} BTU/ft$^2$/s")}
     limits = {"q": (q_max or 0) / constants.PSF, "Q": (heating_max or 0) / constants.BTU_FT2_S}
@@ -99,14 +99,14 @@ def plot_altitude_velocity(
         ax.plot(v / _KFPS, h / _KFT, style, lw=1, label=label.format(limits[key]))
     for label, a in runs:
         ax.plot(
-            np.asarray(a["velocity"]) / _KFPS, np.asarray(a["altitude"]) / _KFT, lw=1.6, label=label
+            np.asarray(a["speed"]) / _KFPS, np.asarray(a["altitude"]) / _KFT, lw=1.6, label=label
         )
     for _, a in runs:  # the ramjet-to-scramjet switch
         for k in _switches(a):
-            ax.plot(np.asarray(a["velocity"])[k] / _KFPS, np.asarray(a["altitude"])[k] / _KFT,
+            ax.plot(np.asarray(a["speed"])[k] / _KFPS, np.asarray(a["altitude"])[k] / _KFT,
                     "kx", ms=7)
     ax.plot([], [], "kx", ms=7, label="ramjet to scramjet")
-    ax.set_xlabel("velocity (1000 ft/s)")
+    ax.set_xlabel("speed (1000 ft/s)")
     ax.set_ylabel("altitude (1000 ft)")
     ax.set_ylim(bottom=0.0)
     ax.set_title(title)

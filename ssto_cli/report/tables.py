@@ -103,7 +103,7 @@ def case_table(case: Case, source: str | None = None) -> Table:
     quantity("altitude", ini.altitude, "length",
              note=f"q {_paper(ini.dynamic_pressure, 'pressure')} at M {ini.mach:g}")
     quantity("dynamic_pressure", ini.dynamic_pressure, "pressure")
-    quantity("velocity", ini.velocity, "velocity", note="M a(h)")
+    quantity("speed", ini.velocity, "velocity", note="M a(h)")
     quantity("mass", ini.mass, "mass", note=f"W {_paper(ini.mass * G0, 'force')}")
     quantity("flight_path_angle", ini.flight_path_angle, "angle")
 

@@ -45,7 +45,7 @@ QUANTITIES: Final[dict[str, Quantity]] = {
     # the state and the controls, every kind of run
     "time": Q("s", "time since the initial state"),
     "altitude": Q("m", "geometric altitude h = r - R_E (reduce: of the slow manifold, r_s - R_E)"),
-    "velocity": Q("m/s", "speed V (reduce: V(E, r_s))"),
+    "speed": Q("m/s", "speed V (reduce: V(E, r_s))"),
     "flight_path_angle": Q("rad", "flight-path angle gamma (reduce: gamma_s, 0 at zeroth order, "
                                   "gamma_1 of Eq. 23a at first)"),
     "mass": Q("kg", "vehicle mass m"),
@@ -92,7 +92,7 @@ LIMITED: Final[tuple[str, ...]] = ("dynamic_pressure", "axial_load", "normal_loa
 
 STANDARD_TRAJECTORY: Final[dict[str, tuple[str, str]]] = {
     name: tuple(QUANTITIES[name]) for name in (  # type: ignore[misc]
-        "time", "altitude", "velocity", "flight_path_angle", "mass", "energy", "mach",
+        "time", "altitude", "speed", "flight_path_angle", "mass", "energy", "mach",
         "dynamic_pressure", "heating", "axial_load", "normal_load", "alpha", "lift",
         "throttle_airbreather", "throttle_rocket")
 }
