@@ -31,11 +31,13 @@ demo: $(STAMP)  ## the main job, short: the paper's optimum and its constraint t
 		runs/demo/optimize-paper-q.h5 --plot runs/demo/constraint-sets \
 		--json > runs/demo/constraint-sets/comparison.json  # Fig. 2: the three constraint sets
 
-test: $(STAMP)  ## the default test run (small cases; a few minutes on 2 cores)
-	$(BIN)/python -m pytest -q
+TEST_JOBS ?= 2
+
+test: $(STAMP)  ## the default test run (small cases) on TEST_JOBS pytest-xdist workers (docs/benchmarks.md; `pytest -p no:xdist` runs it serially)
+	$(BIN)/python -m pytest -q -n $(TEST_JOBS)
 
 test-slow: $(STAMP)  ## also the full-size paper cases
-	$(BIN)/python -m pytest -q -m "slow or not slow"
+	$(BIN)/python -m pytest -q -n $(TEST_JOBS) -m "slow or not slow"
 
 lint: $(STAMP)  ## ruff
 	$(BIN)/ruff check ssto_cli tests scripts benchmarks

@@ -175,5 +175,5 @@ def test_full_and_reduced_order_agree_on_the_quick_case(quick_result, tmp_path):
     cut = int(np.argmax(a["mach"] >= 21))
     for v in (2500.0, 3500.0, 4500.0):  # on the 1 g arc
         gap = (np.interp(v, a["speed"][:cut], a["altitude"][:cut])
-               - np.interp(v, b["velocity"], b["altitude"]))
+               - np.interp(v, b["speed"], b["altitude"]))
         assert abs(gap) < 100.0, (v, gap)
