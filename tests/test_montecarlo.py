@@ -271,3 +271,47 @@ def test_compiled_step_flies_the_solve_ivp_flight(quick):
     for name in ("velocity", "flight_path_angle", "radius", "mass", "alpha"):
         assert np.allclose(fast.samples[name], ref.samples[name], rtol=1e-11, atol=0.0), name
     assert fast.rhs_evaluations == ref.rhs_evaluations
+
+
+_ORBIT_DISPERSIONS = """
+dispersions:
+  aerodynamics:
+    drag: {three_sigma: 0.05}
+  propulsion:
+    scramjet: {thrust: {three_sigma: 0.03}}
+  measurement:
+    heating: {bias: {three_sigma: 0.03}, noise: {three_sigma: 0.01}, correlation_time: 1 s}
+"""
+
+
+def test_a_campaign_to_orbit_carries_the_climb_out_figures(tmp_path):
+    orbit_quick = CONFIGS / "small" / "orbit-quick.yaml"
+    case_file = tmp_path / "orbit-mc.yaml"
+    case_file.write_text(orbit_quick.read_text().replace(
+        "../vehicles/", str(CONFIGS / "vehicles") + "/") + _ORBIT_DISPERSIONS)
+    out = tmp_path / "mc"
+    res = runner.invoke(app, ["montecarlo", str(case_file), "--runs", "2", "--seed", "1",
+                              "--steps", "40", "--out", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.stdout)
+    # the nominal run is the flight of `ssto guide` to orbit, figure for figure
+    from ssto_cli.guidance.climbout import guide_to_orbit, orbit_summary
+
+    loaded = load_case(case_file)
+    model = AscentModel(loaded.case.vehicle, standard_atmosphere())
+    nominal = orbit_summary(loaded.case, guide_to_orbit(loaded.case, model, steps=40))
+    for key in mc.ORBIT_COLUMNS:
+        assert s["nominal"][key] == pytest.approx(nominal[key][0], rel=1e-9, abs=1e-9), key
+    assert abs(s["nominal"]["apogee_error_m"]) < 1852.0
+    with (out / "runs.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 2
+    for row in rows:
+        assert row["end"] == "orbit" and row["success"] == "True"
+        assert abs(float(row["apogee_error_m"])) < 1852.0
+        assert 0.0 < float(row["insertion_delta_v_m_s"]) < 200.0
+        assert float(row["mass_in_orbit_kg"]) < float(row["mass_at_edge_kg"])
+        # the dispersed runs fly other climb-outs than the nominal one
+        assert float(row["mass_in_orbit_kg"]) != pytest.approx(s["nominal"]["mass_in_orbit_kg"],
+                                                               rel=1e-9)
+    assert "apogee_error_m" in s["figures"]

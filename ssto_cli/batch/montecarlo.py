@@ -109,21 +109,26 @@ def _write_h5(path: Path, columns: Sequence[str], rows: Sequence[Sequence[Any]],
 
 
 def write_tables(out: Path, records: Sequence[dict[str, Any]], inputs: Sequence[str],
-                 meta: dict[str, Any]) -> dict[str, Any]:
+                 meta: dict[str, Any], outputs: Sequence[str] = OUTPUT_COLUMNS
+                 ) -> dict[str, Any]:
     """Write runs.csv, runs.h5, summary.csv, sensitivity.csv and summary.json under ``out``.
 
-    Returns the summary, with ``sensitivity``, ``drivers`` and ``meta`` added.
+    ``outputs`` are the key figures of the per-run table (with the climb-out's of a flight to
+    orbit, :func:`ssto_cli.guidance.montecarlo.output_columns`); those beyond
+    :data:`OUTPUT_COLUMNS` are summarized too. Returns the summary, with ``sensitivity``,
+    ``drivers`` and ``meta`` added.
     """
-    from ssto_cli.guidance.campaign_stats import per_run_table
+    from ssto_cli.guidance.campaign_stats import SUMMARY_FIGURES, per_run_table
 
-    columns, rows = per_run_table(records, inputs, OUTPUT_COLUMNS)
+    columns, rows = per_run_table(records, inputs, outputs)
     _write_csv(out / "runs.csv", columns, rows)
     _write_h5(out / "runs.h5", columns, rows, meta)
-    s = summary(records)
+    figures = (*SUMMARY_FIGURES, *(n for n in outputs if n not in OUTPUT_COLUMNS))
+    s = summary(records, figures)
     _write_csv(out / "summary.csv", ["figure", "n", "mean", "sigma", "p1", "p50", "p99"],
                [[name, st["n"], st["mean"], st["sigma"], st["p1"], st["p50"], st["p99"]]
                 for name, st in s["figures"].items()])
-    sens = sensitivity(records, inputs)
+    sens = sensitivity(records, inputs, figures)
     used = [n for n in inputs if any(n in row for row in sens.values())]
     _write_csv(out / "sensitivity.csv", ["figure", *used],
                [[fig, *[row.get(n, math.nan) for n in used]] for fig, row in sens.items()])
@@ -293,5 +298,6 @@ def run_montecarlo(loaded: LoadedCase, out: Path, *, runs: int, seed: int, jobs:
                            (lambda d, n, r: progress("runs", (d, n, r))))
     meta = {"case": str(loaded.path), "seed": seed, "runs": runs, "fingerprint": fingerprint,
             "nominal": nominal}
-    s = write_tables(out, records, input_columns(ctx.dispersions), meta)
+    s = write_tables(out, records, input_columns(ctx.dispersions), meta,
+                     gm.output_columns(case))
     return CampaignReport(out, s, records, ctx.envelope_speeds, nominal_arrays)

@@ -23,7 +23,7 @@ import numpy as np
 
 from ssto_cli.guidance.fast import OutputDerivatives, OutputModels
 from ssto_cli.guidance.law import Guidance
-from ssto_cli.guidance.simulate import fly_case
+from ssto_cli.guidance.simulate import constraint_report, fly_case
 from ssto_cli.model.case import CONSTRAINT_NAMES, Case
 from ssto_cli.model.dispersion import dispersed_model, perturbed_model
 from ssto_cli.model.dynamics import AscentModel
@@ -38,12 +38,14 @@ from ssto_cli.reduced.reduce import ReducedTrajectory, SlowManifold
 
 __all__ = [
     "ENVELOPE_POINTS",
+    "ORBIT_COLUMNS",
     "OUTPUT_COLUMNS",
     "CampaignContext",
     "CampaignSensors",
     "fly_nominal",
     "fly_run",
     "input_columns",
+    "output_columns",
     "run_batch",
 ]
 
@@ -58,6 +60,19 @@ OUTPUT_COLUMNS: tuple[str, ...] = (
     "saturation_time_s", "longest_saturation_s", "time_to_final_mach_s", "flight_wall_time_s",
 )
 """Key figures of each run (the names of ``ssto show --json`` and of sweep summaries)."""
+
+ORBIT_COLUMNS: tuple[str, ...] = (
+    "apogee_error_m", "mass_in_orbit_kg", "insertion_delta_v_m_s", "apogee_altitude_m",
+    "perigee_altitude_m", "mass_at_edge_kg", "time_to_edge_s", "climbout_start_mach",
+    "climbout_flight_path_angle",
+)
+"""The climb-out figures of a run that flies to orbit (``target.stop: orbit``), named as
+``ssto show --json`` names them for a flight to orbit."""
+
+
+def output_columns(case: Case) -> tuple[str, ...]:
+    """The key figures of the case's runs: the climb-out's too when it flies to orbit."""
+    return OUTPUT_COLUMNS + (ORBIT_COLUMNS if case.target.stop == "orbit" else ())
 
 _PEAKS = {"dynamic_pressure": "max_dynamic_pressure_pa", "heating": "max_heating_w_m2",
           "axial_load": "max_axial_load_g", "normal_load": "max_normal_load_g"}
@@ -212,9 +227,15 @@ def fly_run(ctx: CampaignContext, run: int) -> dict[str, Any]:
         sensors = CampaignSensors(d, scalars, case.guidance.update_period, ctx.seed, run, model)
         if law.measured is not None:
             law.measured = _MeasuredOutputs(law.measured, sensors)  # type: ignore[assignment]
-    flight, arrays, cons = fly_case(case_k, model, kit.manifold, ctx.slow, flown, law=law,
-                                    sensors=sensors)
+    if case.target.stop == "orbit":
+        flight, arrays, cons, orbit_figures = _fly_to_orbit(ctx, kit, case_k, flown, law,
+                                                            sensors)
+    else:
+        flight, arrays, cons = fly_case(case_k, model, kit.manifold, ctx.slow, flown, law=law,
+                                        sensors=sensors)
+        orbit_figures = {}
     figures = _figures(case_k, flight, arrays, cons)
+    figures.update(orbit_figures)
     inputs = dict(scalars)
     for name, x in profiles.items():
         for h in PROFILE_TABLE_ALTITUDES:
@@ -231,16 +252,72 @@ def fly_run(ctx: CampaignContext, run: int) -> dict[str, Any]:
     }
 
 
+@dataclass
+class _OrbitFlight:
+    """A run flown to orbit, seen as a flight by :func:`_figures`."""
+
+    success: bool
+    end: str
+    message: str
+    saturation_time_s: float
+    longest_saturation_s: float
+    wall_time_s: float
+
+
+def _fly_to_orbit(ctx: CampaignContext, kit: _Kit, case: Case, flown: AscentModel,
+                  law: Guidance, sensors: CampaignSensors | None
+                  ) -> tuple[Any, dict[str, np.ndarray], dict[str, dict[str, float]],
+                             dict[str, float]]:
+    """A run of a ``target.stop: orbit`` case: the law to the climb-out start, then the climb-out.
+
+    As ``ssto guide`` flies it (:func:`ssto_cli.guidance.climbout.guide_to_orbit`), on the
+    campaign's slow manifold; the climb-out's predictor keeps the design model and its air
+    data the flown vehicle (the sensor errors of the campaign act until the hand-over).
+    Returns the flight, the joined arrays, their constraint report and the climb-out figures.
+    """
+    from ssto_cli.guidance.climbout import climb_out, climbout_start_mach, predicted_handover
+    from ssto_cli.guidance.simulate import flight_arrays
+
+    model = ctx.model
+    start_mach = climbout_start_mach(case, float(ctx.slow.arrays["mach"][-1]))
+    tracked = dataclasses.replace(case, target=dataclasses.replace(case.target,
+                                                                   final_mach=start_mach))
+    flight, arrays, cons = fly_case(tracked, model, kit.manifold, ctx.slow, flown, law=law,
+                                    sensors=sensors)
+    nan = math.nan
+    out = dict.fromkeys(ORBIT_COLUMNS, nan)
+    if not flight.success:
+        return flight, arrays, cons, out
+    s = flight.samples
+    if case.guidance.climbout.start == "predicted":
+        k, _ = predicted_handover(case, model, flown, s)
+        s = {name: v[:k + 1] for name, v in s.items()}
+    state = np.array([s[k][-1] for k in ("velocity", "flight_path_angle", "radius", "mass")])
+    co = climb_out(case, model, flown, state, float(s["time"][-1]), int(s["mode"][-1]))
+    joined = {k: np.concatenate([s[k], co.samples[k][1:]]) for k in s}
+    arrays = flight_arrays(flown, joined, guidance_model=model)
+    for key in ORBIT_COLUMNS:
+        out[key] = float(co.figures.get(key, nan))
+    out["time_to_edge_s"] = float(arrays["time"][-1]) if co.success else nan
+    out["climbout_start_mach"] = float(flown.flight_condition(s["velocity"][-1],
+                                                              s["radius"][-1]).mach)
+    out["climbout_flight_path_angle"] = co.gamma_c
+    done = _OrbitFlight(co.success, co.end, co.message, flight.saturation_time_s,
+                        flight.longest_saturation_s, flight.wall_time_s + co.wall_time_s)
+    return done, arrays, constraint_report(case, arrays), out
+
+
 def _figures(case: Case, flight: Any, arrays: dict[str, np.ndarray],
              cons: dict[str, dict[str, float]]) -> dict[str, float]:
-    mach, mass = arrays["mach"], arrays["mass"]
+    mach, mass, time = arrays["mach"], arrays["mass"], arrays["time"]
     final = case.target.final_mach
-    fuel = math.nan
+    fuel = t_final = math.nan
     above = np.nonzero(mach >= final * (1.0 - 1e-9))[0]
     if above.size:
         i = int(above[0])
-        m_i = mass[i] if i == 0 or mach[i] <= final else float(
-            np.interp(final, mach[i - 1:i + 1], mass[i - 1:i + 1]))
+        m_i, t_final = (mass[i], time[i]) if i == 0 or mach[i] <= final else (
+            float(np.interp(final, mach[i - 1:i + 1], mass[i - 1:i + 1])),
+            float(np.interp(final, mach[i - 1:i + 1], time[i - 1:i + 1])))
         fuel = float(mass[0] - m_i)
     out = {"fuel_to_mach21_kg": fuel, "mass_at_mach21_kg": float(mass[0]) - fuel}
     for name, key in _PEAKS.items():
@@ -250,7 +327,7 @@ def _figures(case: Case, flight: Any, arrays: dict[str, np.ndarray],
         out[f"time_over_limit_s.{name}"] = cons[name]["time_over_limit_s"]
     out.update(saturation_time_s=flight.saturation_time_s,
                longest_saturation_s=flight.longest_saturation_s,
-               time_to_final_mach_s=float(arrays["time"][-1]) if flight.success else math.nan,
+               time_to_final_mach_s=float(t_final) if flight.success else math.nan,
                flight_wall_time_s=flight.wall_time_s)
     return out
 
@@ -270,7 +347,13 @@ def fly_nominal(ctx: CampaignContext) -> tuple[dict[str, float | None], dict[str
     flown = dispersed_model(model, case.guidance.dispersion)
     law = Guidance(model, case, kit.manifold, measurement_model=flown)
     law.outputs, law.inverter = kit.outputs, kit.inverter
-    flight, arrays, cons = fly_case(case, model, kit.manifold, ctx.slow, flown, law=law)
-    figures = {k: _finite(x) for k, x in _figures(case, flight, arrays, cons).items()}
+    if case.target.stop == "orbit":
+        flight, arrays, cons, orbit_figures = _fly_to_orbit(ctx, kit, case, flown, law, None)
+    else:
+        flight, arrays, cons = fly_case(case, model, kit.manifold, ctx.slow, flown, law=law)
+        orbit_figures = {}
+    raw = _figures(case, flight, arrays, cons)
+    raw.update(orbit_figures)
+    figures = {k: _finite(x) for k, x in raw.items()}
     figures["success"] = bool(flight.success)
     return figures, arrays
