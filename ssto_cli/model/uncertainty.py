@@ -25,8 +25,6 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from scipy.special import ndtri
-from scipy.stats import truncnorm
 
 __all__ = [
     "PROFILE_GRID",
@@ -81,6 +79,8 @@ class Distribution:
             return 0.5 * (self.low + self.high)
         if self.kind == "normal" or self.sigma == 0.0:
             return 0.0
+        from scipy.stats import truncnorm  # scipy.stats costs 0.5 s to import: only when drawn
+
         return float(truncnorm.mean(self.low / self.sigma, self.high / self.sigma) * self.sigma)
 
     @property
@@ -90,6 +90,8 @@ class Distribution:
             return (self.high - self.low) / math.sqrt(12.0)
         if self.kind == "normal" or self.sigma == 0.0:
             return self.sigma
+        from scipy.stats import truncnorm
+
         return float(truncnorm.std(self.low / self.sigma, self.high / self.sigma) * self.sigma)
 
     def draw(self, rng: np.random.Generator) -> float:
@@ -100,7 +102,11 @@ class Distribution:
         if self.kind == "uniform":
             return self.low + (self.high - self.low) * u
         if self.kind == "normal":
+            from scipy.special import ndtri
+
             return self.sigma * float(ndtri(u))
+        from scipy.stats import truncnorm
+
         return self.sigma * float(truncnorm.ppf(u, self.low / self.sigma,
                                                 self.high / self.sigma))
 

@@ -6,6 +6,11 @@ this module. Inside the package every quantity is a plain SI float (m, kg, s, N,
 ``BTU`` (and ``Btu``) in a unit string means the International Table BTU (1055.05585262 J),
 the unit of the paper's heating constant; pint's own ``BTU`` is the ISO 31-4 value
 1055.056 J, so the text is rewritten to pint's ``Btu_it`` before parsing.
+
+pint costs about half a second to import and build its registry, more than most commands'
+work, so the plain case (a number, a space, one of the units of :data:`FAST_UNITS`) is read
+from that table, whose factors are pint's own (a test holds each one to pint's conversion,
+bit for bit); anything else (other units, expressions, offsets, errors) goes to pint.
 """
 
 from __future__ import annotations
@@ -15,12 +20,14 @@ import re
 import reprlib
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Final
+from typing import TYPE_CHECKING, Final
 
-import pint
+if TYPE_CHECKING:
+    import pint
 
 __all__ = [
     "DIMENSIONS",
+    "FAST_UNITS",
     "UnitError",
     "Dimension",
     "magnitude_in",
@@ -111,8 +118,69 @@ _ANGLE_UNITS: Final[tuple[str, ...]] = ("radian", "degree", "arcminute", "arcsec
 
 @lru_cache(maxsize=1)
 def registry() -> pint.UnitRegistry:
-    """Return the package's single pint registry."""
+    """Return the package's single pint registry (imported and built at the first call)."""
+    import pint
+
     return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+
+
+FAST_UNITS: Final[dict[str, tuple[str, float, float]]] = {
+    # unit as written: (pint dimensionality, 1 unit in SI, 1 SI unit in it), pint's floats
+    "ft": ("[length]", 0.30479999999999996, 3.2808398950131235),
+    "m": ("[length]", 1.0, 1.0),
+    "km": ("[length]", 1000.0, 0.001),
+    "nmi": ("[length]", 1852.0, 0.0005399568034557236),
+    "mi": ("[length]", 1609.344, 0.0006213711922373339),
+    "kft": ("[length]", 304.79999999999995, 0.0032808398950131233),
+    "lbf": ("[mass] * [length] / [time] ** 2", 4.4482216152605005, 0.22480894309971053),
+    "N": ("[mass] * [length] / [time] ** 2", 1.0, 1.0),
+    "kN": ("[mass] * [length] / [time] ** 2", 1000.0, 0.001),
+    "lb": ("[mass]", 0.4535923700000001, 2.2046226218487757),
+    "kg": ("[mass]", 1.0, 1.0),
+    "slug": ("[mass]", 14.59390293720637, 0.06852176585679173),
+    "Pa": ("[mass] / [length] / [time] ** 2", 1.0, 1.0),
+    "kPa": ("[mass] / [length] / [time] ** 2", 1000.0, 0.001),
+    "psi": ("[mass] / [length] / [time] ** 2", 6894.7572931683635, 0.0001450377377302092),
+    "lbf/ft**2": ("[mass] / [length] / [time] ** 2", 47.88025898033586, 0.02088543423315013),
+    "BTU/ft**2/s": ("[mass] / [time] ** 3", 11356.526682226979, 8.80550918411529e-05),
+    "W/m**2": ("[mass] / [time] ** 3", 1.0, 1.0),
+    "kW/m**2": ("[mass] / [time] ** 3", 1000.0, 0.001),
+    "g0": ("[length] / [time] ** 2", 9.80665, 0.10197162129779283),
+    "m/s**2": ("[length] / [time] ** 2", 1.0, 1.0),
+    "ft/s**2": ("[length] / [time] ** 2", 0.30479999999999996, 3.2808398950131235),
+    "ft/s": ("[length] / [time]", 0.30479999999999996, 3.2808398950131235),
+    "m/s": ("[length] / [time]", 1.0, 1.0),
+    "knot": ("[length] / [time]", 0.5144444444444445, 1.9438444924406049),
+    "s": ("[time]", 1.0, 1.0),
+    "min": ("[time]", 60.0, 0.016666666666666666),
+    "h": ("[time]", 3600.0, 0.0002777777777777778),
+    "deg": ("", 0.017453292519943295, 57.29577951308232),
+    "rad": ("", 1.0, 1.0),
+    "rad/s": ("1 / [time]", 1.0, 1.0),
+    "deg/s": ("1 / [time]", 0.017453292519943295, 57.29577951308232),
+    "Hz": ("1 / [time]", 1.0, 1.0),
+    "K": ("[temperature]", 1.0, 1.0),
+    "J/kg": ("[length] ** 2 / [time] ** 2", 1.0, 1.0),
+    "MJ/kg": ("[length] ** 2 / [time] ** 2", 1000000.0, 1e-06),
+    "ft**2": ("[length] ** 2", 0.09290303999999999, 10.763910416709724),
+    "m**2": ("[length] ** 2", 1.0, 1.0),
+    "J/kg/K": ("[length] ** 2 / [time] ** 2 / [temperature]", 1.0, 1.0),
+}
+"""The units read without pint, each with its dimension and pint's two conversion factors."""
+
+_PLAIN = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s+(\S+)\s*")
+
+
+def _fast_si(text: str, dim: Dimension) -> float | None:
+    """The SI value of ``"<number> <unit>"`` with a unit of :data:`FAST_UNITS` of the dimension.
+
+    None for any other text, which pint then reads (and explains, if it is wrong).
+    """
+    plain = _PLAIN.fullmatch(text)
+    entry = FAST_UNITS.get(plain.group(2)) if plain else None
+    if plain is None or entry is None or entry[0] != dim.pint_dimensionality:
+        return None
+    return float(plain.group(1)) * entry[1]
 
 
 _SLIPS: Final[dict[str, str]] = {
@@ -143,6 +211,8 @@ def _suggestion(text: str, unknown: str) -> str:
 
 
 def _parse(text: str) -> pint.Quantity:
+    import pint
+
     ureg = registry()
     try:
         q: pint.Quantity = ureg.Quantity(_BTU.sub("Btu_it", text.strip()))
@@ -189,6 +259,9 @@ def parse_quantity(text: str, dimension: str) -> float:
             f"expected a {dim.name} with a unit, such as {dim.example!r}; "
             f"got the bare value {short_repr(text)}"
         )
+    fast = _fast_si(text, dim)
+    if fast is not None:
+        return fast
     q = _parse(text)
     unit_names = [str(u) for u in q.unit_items()] if hasattr(q, "unit_items") else []
     if dimension == "angle":
@@ -226,6 +299,8 @@ def magnitude_in(text: str, unit: str) -> float:
     >>> round(magnitude_in("95.76052 kPa", "lbf/ft**2"), 3)
     2000.0
     """
+    import pint
+
     q = _parse(text)
     try:
         return float(q.to(_parse(f"1 {unit}").units).magnitude)
@@ -248,5 +323,8 @@ def format_quantity(
     target = unit or dim.paper_unit
     if not math.isfinite(value_si):
         return f"{value_si} {target}"
+    entry = FAST_UNITS.get(target)
+    if entry is not None and entry[0] == dim.pint_dimensionality:
+        return f"{value_si * entry[2]:.{digits}g} {target}"
     q = registry().Quantity(value_si, dim.si_unit).to(_BTU.sub("Btu_it", target))
     return f"{q.magnitude:.{digits}g} {target}"
