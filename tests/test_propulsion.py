@@ -278,6 +278,22 @@ def test_operability_fades_thrust_with_dynamic_pressure(vehicle):
     assert mid.any() and np.all((t[mid] > 0) & (t[mid] < full[mid]))
 
 
+def test_deck_values_of_all_modes_at_once_are_max_thrust_and_isp(vehicle):
+    """One evaluation of all decks gives each mode's T_max_ab and Isp_ab (down to rounding)."""
+    eng = vehicle.engine
+    rng = np.random.default_rng(3)
+    mach = rng.uniform(2.0, 26.0, 500)
+    h = rng.uniform(-1e3, 110e3, 500)
+    atm = eng.atmosphere
+    for air in ((), (atm.density(h), atm.speed_of_sound(h))):
+        thrust, isp = eng.deck_values(mach, h, *air)
+        assert thrust.shape == isp.shape == (len(eng.modes), 500)
+        for k in range(len(eng.modes)):
+            np.testing.assert_allclose(thrust[k], eng.max_thrust(mach, h, k), rtol=1e-13,
+                                       atol=1e-9)
+            np.testing.assert_allclose(isp[k], eng.specific_impulse(mach, h, k), rtol=1e-13)
+
+
 # --- Eq. (2) --------------------------------------------------------------------------------
 def test_total_thrust_is_eq_2a_with_rocket_term():
     assert total_thrust(0.5, 1000.0, 0.25, 4000.0) == pytest.approx(1500.0)

@@ -45,7 +45,7 @@ from scipy.interpolate import BSpline, NdBSpline, make_interp_spline, make_lsq_s
 
 from ssto_cli.numerics import xp
 
-__all__ = ["BSpline1D", "BSpline2D"]
+__all__ = ["BSpline1D", "BSpline2D", "SplineStack2D"]
 
 # Derived objects rebuilt on demand (CasADi functions and scipy splines are not pickled).
 _CACHE_KEYS = ("_casadi_function", "_scipy")
@@ -457,3 +457,36 @@ class BSpline2D:
             f"BSpline2D(degree=({self.degree_x}, {self.degree_y}), n_coeffs=({nx}, {ny}), "
             f"range=[{self.x_min:g}, {self.x_max:g}] x [{self.y_min:g}, {self.y_max:g}])"
         )
+
+
+class SplineStack2D:
+    """Several :class:`BSpline2D` on the same knots and range, evaluated in one call (numpy).
+
+    One evaluation of the B-spline basis serves every spline (scipy's ``NdBSpline`` with
+    vector-valued coefficients): the values are those of each spline called alone.
+
+    Parameters
+    ----------
+    splines
+        The splines; their knots, degrees and ranges must be equal.
+    """
+
+    def __init__(self, splines: list[BSpline2D]) -> None:
+        s0 = splines[0]
+        for s in splines[1:]:
+            if not (np.array_equal(s.knots_x, s0.knots_x) and np.array_equal(s.knots_y, s0.knots_y)
+                    and (s.degree_x, s.degree_y, s.x_min, s.x_max, s.y_min, s.y_max)
+                    == (s0.degree_x, s0.degree_y, s0.x_min, s0.x_max, s0.y_min, s0.y_max)):
+                raise ValueError("the splines of a stack must share knots, degrees and range")
+        self._first = s0
+        self._scipy = NdBSpline((s0.knots_x, s0.knots_y),
+                                np.stack([s.coeffs for s in splines], axis=-1),
+                                (s0.degree_x, s0.degree_y), extrapolate=False)
+
+    def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Values at the clamped points: an array (number of splines, *broadcast shape)."""
+        s = self._first
+        xb, yb = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        points = np.stack([np.clip(xb, s.x_min, s.x_max), np.clip(yb, s.y_min, s.y_max)],
+                          axis=-1)
+        return np.moveaxis(self._scipy(points), -1, 0)

@@ -122,14 +122,21 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
 class _Points:
     """Points (E, m, h) with a throttle setting each: Eq. (21) and its feasibility there.
 
-    The flight conditions and the engine's deck values are numpy splines, one call per
-    engine mode present; the rest is the compiled :func:`_compiled_objective`, one call for
-    all points, whatever searches and settings they belong to.
+    The flight conditions are numpy splines, one call for all points. Points where the
+    dynamic-pressure or heating limit is exceeded (both known from the atmosphere alone) are
+    infeasible whatever the engine does, so only the others go on (unless ``every_point``):
+    the engine's deck values (all modes at once, on the flight condition's atmosphere) and
+    the compiled :func:`_compiled_objective`, one call each for all of them, whatever
+    searches and settings they belong to. The values at the points evaluated do not depend
+    on which others are.
     """
+
+    PAD = 16
+    """The compiled call takes a multiple of PAD points (one CasADi map per size)."""
 
     def __init__(self, model: AscentModel, constraints: Constraints, energy: np.ndarray,
                  mass: np.ndarray, h: np.ndarray, eta_ab: np.ndarray, eta_r: np.ndarray,
-                 mode: np.ndarray) -> None:
+                 mode: np.ndarray, every_point: bool = False) -> None:
         self.model, self.constraints = model, constraints
         r = model.earth_radius + h
         v2 = 2.0 * (energy + model.mu / r)
@@ -138,24 +145,35 @@ class _Points:
         with np.errstate(invalid="ignore"):
             need = np.nan_to_num(model.level_flight_lift(energy, mass, r))
         fc = model.flight_condition(v, r)
-        t_max, isp = np.empty_like(v), np.empty_like(v)
-        engine = model.vehicle.engine
-        for k in np.unique(mode):
-            sel = mode == k
-            t_max[sel] = engine.max_thrust(fc.mach[sel], fc.altitude[sel], int(k))
-            isp[sel] = engine.specific_impulse(fc.mach[sel], fc.altitude[sel], int(k))
-        rows = _compiled_objective(model)(fc.mach, fc.dynamic_pressure, v, t_max, isp, need,
-                                          mass, eta_ab, eta_r)
-        cols = dict(zip(_OUTPUTS, rows, strict=True))
-        cols.update(altitude=h, speed=v, mach=fc.mach, dynamic_pressure=fc.dynamic_pressure,
-                    heating=model.heating_from_density(fc.density, v), isp_ab=isp)
-        ok = real & (cols["reach"] > 0.5) & np.isfinite(cols["objective"]) & (
-            cols["mass_flow"] > 0)
+        heating = model.heating_from_density(fc.density, v)
         c = constraints
+        ok = real.copy()
         if c.dynamic_pressure.enabled:
-            ok &= cols["dynamic_pressure"] <= c.dynamic_pressure.limit
+            ok &= fc.dynamic_pressure <= c.dynamic_pressure.limit
         if c.heating.enabled:
-            ok &= cols["heating"] <= c.heating.limit
+            ok &= heating <= c.heating.limit
+        cols = {name: np.zeros(h.shape) for name in _OUTPUTS}
+        cols.update(altitude=h, speed=v, mach=fc.mach, dynamic_pressure=fc.dynamic_pressure,
+                    heating=heating, isp_ab=np.zeros(h.shape))
+        sel = np.arange(h.size) if every_point else np.flatnonzero(ok)
+        if sel.size:
+            at = np.resize(sel, -(-sel.size // self.PAD) * self.PAD)
+            engine = model.vehicle.engine
+            air = ((fc.density[at], fc.speed_of_sound[at])
+                   if engine.atmosphere is model.atmosphere else ())
+            t_modes, isp_modes = engine.deck_values(fc.mach[at], fc.altitude[at], *air)
+            t_max = np.take_along_axis(t_modes, mode[at][None], 0)[0]
+            isp = np.take_along_axis(isp_modes, mode[at][None], 0)[0]
+            rows = _compiled_objective(model)(fc.mach[at], fc.dynamic_pressure[at], v[at],
+                                              t_max, isp, need[at], mass[at], eta_ab[at],
+                                              eta_r[at])
+            for name, row in zip(_OUTPUTS, rows, strict=True):
+                cols[name][sel] = row[:sel.size]
+            cols["isp_ab"][sel] = isp[:sel.size]
+        evaluated = np.zeros(h.shape, bool)
+        evaluated[sel] = True
+        ok &= evaluated & (cols["reach"] > 0.5) & np.isfinite(cols["objective"]) & (
+            cols["mass_flow"] > 0)
         if c.axial_load.enabled:
             ok &= np.abs(cols["axial_load"]) <= c.axial_load.limit
         if c.normal_load.enabled:
@@ -185,7 +203,7 @@ def objective_grid(
     h = np.asarray(h, float)
     full = np.ones_like(h)
     p = _Points(model, constraints, energy * full, mass * full, h, eta_ab * full,
-                eta_r * full, np.full(h.shape, int(mode)))
+                eta_r * full, np.full(h.shape, int(mode)), every_point=True)
     return p.cols["objective"], p.cols["alpha"], p.ok
 
 

@@ -41,6 +41,7 @@ All values are SI (K, m/s, J/kg, m^2, N, s); every number comes from the vehicle
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, NamedTuple
@@ -521,6 +522,10 @@ def _freestream(altitude: Any, atmosphere: Any) -> tuple[np.ndarray, np.ndarray,
 # --------------------------------------------------------------------------------------------
 # smooth tabulated engine
 # --------------------------------------------------------------------------------------------
+_DECK_STACKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Each :class:`TabulatedEngine`'s decks as one spline stack, built at the first use."""
+
+
 def positive_part(x: Any, width: float) -> Any:
     """C-infinity positive part ``(x + sqrt(x^2 + width^2))/2`` (numpy or CasADi).
 
@@ -771,6 +776,36 @@ class TabulatedEngine:
             return thrust
         q_off, q_full = self.operability
         return thrust * xp.smoothstep((q - q_off) / (q_full - q_off))
+
+    def deck_values(self, mach: np.ndarray, altitude: np.ndarray, density: np.ndarray | None = None,
+                    speed_of_sound: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """T_max_ab and Isp_ab of every mode at (M, h), numpy only: two (modes, *shape) arrays.
+
+        The values of :meth:`max_thrust` and :meth:`specific_impulse`, from one evaluation of
+        all the decks' splines (they share the grid, so their knots) instead of two per mode;
+        ``density`` and ``speed_of_sound`` are the engine's atmosphere at ``altitude`` when
+        the caller has them (looked up otherwise).
+        """
+        m, h = self._args(mach, altitude)
+        if density is None or speed_of_sound is None:
+            density, speed_of_sound = self.atmosphere.density(h), self.atmosphere.speed_of_sound(h)
+        n = len(self.modes)
+        raw = self._deck_stack(m, h)
+        q = 0.5 * density * (m * speed_of_sound) ** 2
+        thrust = positive_part(raw[:n], self.thrust_coefficient_smoothing) * q * self.reference_area
+        if self.operability is not None:
+            q_off, q_full = self.operability
+            thrust = thrust * xp.smoothstep((q - q_off) / (q_full - q_off))
+        return thrust, xp.smooth_max(raw[n:], self.isp_floor, self.isp_floor_smoothing)
+
+    def _deck_stack(self, mach: np.ndarray, altitude: np.ndarray) -> np.ndarray:
+        # kept beside the engine, not in it: the engine's pickled bytes key the caches
+        stack = _DECK_STACKS.get(self)
+        if stack is None:
+            from ssto_cli.numerics.spline import SplineStack2D
+
+            stack = _DECK_STACKS[self] = SplineStack2D([*self._ct, *self._isp])
+        return stack(mach, altitude)
 
     def specific_impulse(self, mach: Any, altitude: Any, mode: int | str) -> Any:
         """Isp_ab of a mode (independent of throttle), s (numpy or CasADi)."""
