@@ -850,7 +850,7 @@ def sweep(
 
     Example: ssto sweep configs/sweeps/qmax.yaml --jobs 2
     """
-    from ssto_cli.batch.sweep import load_sweep, run_sweep, summary_table, write_summaries
+    from ssto_cli.batch.sweep import load_sweep, run_sweep, summary_table
     from ssto_cli.io.cases import CaseError
 
     try:
@@ -870,12 +870,10 @@ def sweep(
     except OSError as exc:
         fail(f"{directory}: cannot create the sweep directory ({exc.strerror or exc})")
 
-    from ssto_cli.batch.lock import sweep_lock
     from ssto_cli.report.console import count_progress
 
     try:
-        with sweep_lock(directory), count_progress(f"sweep {spec.name}",
-                                                   len(spec.cases)) as bar:
+        with count_progress(f"sweep {spec.name}", len(spec.cases)) as bar:
             def on_event(kind: str, row: CaseRow) -> None:
                 if kind == "start":
                     return
@@ -892,7 +890,6 @@ def sweep(
             report = run_sweep(spec, directory, jobs=jobs, scheduler=scheduler,
                                continuation=False if no_continuation else None,
                                on_event=on_event, reuse_stale=reuse_stale)
-            csv_path, h5_path = write_summaries(report, spec)
     except RuntimeError as exc:  # the directory in use, no Dask scheduler
         fail(str(exc))
     header, rows = summary_table(report, spec)
@@ -900,7 +897,7 @@ def sweep(
         from ssto_cli.report.batch_tables import sweep_summary_table
 
         _print_wide(sweep_summary_table(spec, report, header, rows))
-    info(f"wrote {csv_path} and {h5_path}")
+    info(f"wrote {' and '.join(map(str, report.summaries))}")
     counts = {s: report.count(s) for s in ("ok", "failed", "bad-input", "crashed")}
     info("cases: " + ", ".join(f"{v} {k}" for k, v in counts.items() if v)
          + (f" ({sum(r.reused for r in report.rows)} done in an earlier run)"

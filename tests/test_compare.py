@@ -135,6 +135,31 @@ def test_different_final_mach_or_vehicle_is_not_comparable(tmp_path):
     assert rows[3]["comparable"] and rows[3]["fuel_difference_pct"] == pytest.approx(1.0)
 
 
+def test_vehicles_are_told_apart_by_the_recorded_digest_not_by_name(tmp_path):
+    from ssto_cli.io.cases import load_case
+
+    gone = QUICK.read_text().replace("file: ../vehicles/winged-cone.yaml",
+                                     f"file: {tmp_path / 'gone' / 'winged-cone.yaml'}")
+    recorded = CaseRecord.from_loaded(load_case(QUICK)).vehicle
+    assert recorded.startswith("sha256:")
+
+    def run(name, text, vehicle):
+        record = CaseRecord("quick", "0" * 64, text, str(tmp_path / f"{name}.yaml"),
+                            vehicle=vehicle)
+        return tmp_path / f"{name}.h5", ascent(1.01, record=record)
+
+    rows = [r.row for r in compare_rows([
+        (tmp_path / "ref.h5", ascent()),
+        run("moved", gone, recorded),  # its file is gone: the recorded digest still tells
+        run("other", gone, "sha256:" + "1" * 64),  # a vehicle file of the same name, changed
+        run("old", gone, ""),  # an older result: neither the digest nor the file is there
+    ])]
+    assert rows[1]["comparable"], rows[1]["incomparable_reason"]
+    assert not rows[2]["comparable"] and "different vehicle" in rows[2]["incomparable_reason"]
+    assert not rows[3]["comparable"]
+    assert "cannot tell whether the vehicles are the same" in rows[3]["incomparable_reason"]
+
+
 def write_pair(tmp_path):
     a, b = tmp_path / "a.h5", tmp_path / "b.h5"
     write_result(a, ascent())

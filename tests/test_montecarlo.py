@@ -301,7 +301,7 @@ def test_a_campaign_to_orbit_carries_the_climb_out_figures(tmp_path):
     model = AscentModel(loaded.case.vehicle, standard_atmosphere())
     nominal = orbit_summary(loaded.case, guide_to_orbit(loaded.case, model, steps=40))
     for key in mc.ORBIT_COLUMNS:
-        assert s["nominal"][key] == pytest.approx(nominal[key][0], rel=1e-9, abs=1e-9), key
+        assert s["nominal"][key] == pytest.approx(nominal[key], rel=1e-9, abs=1e-9), key
     assert abs(s["nominal"]["apogee_error_m"]) < 1852.0
     with (out / "runs.csv").open() as f:
         rows = list(csv.DictReader(f))

@@ -62,3 +62,20 @@ def test_the_paper_case_matches_the_unit_patterns():
     _dimensional(schema, schema, case, "", seen)
     assert ".constraints.dynamic_pressure.limit" in seen and len(seen) >= 8
     assert not re.match(QUANTITY_PATTERN, "2000")  # a bare number is no quantity
+
+
+def _keys(node: object) -> set[str]:
+    if isinstance(node, list):
+        return set().union(*map(_keys, node)) if node else set()
+    if not isinstance(node, dict):
+        return set()
+    return set(node).union(*map(_keys, node.values()))
+
+
+def test_bounds_use_the_keywords_of_json_schema():
+    schema = _schema()
+    # pydantic names bounds gt/ge/lt/le where they sit on a union member; JSON Schema does not
+    # know those words, and an editor would skip the check
+    assert not {"gt", "ge", "lt", "le"} & _keys(schema)
+    start = schema["$defs"]["ClimbOutConfig"]["properties"]["start"]["anyOf"]
+    assert {"type": "number", "exclusiveMinimum": 0.0} in start

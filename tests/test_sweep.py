@@ -244,6 +244,36 @@ tie:
     assert report3.rows[2].start == "cold (after a failed warm start)"
 
 
+def test_run_sweep_alone_holds_the_lock_and_writes_the_summaries_under_it(tmp_path,
+                                                                          monkeypatch):
+    from ssto_cli.batch import sweep as sweep_module
+    from ssto_cli.batch.lock import SweepLocked, sweep_lock
+
+    path = sweep_file(tmp_path, """command: optimize
+continuation: false
+parameters:
+  constraints.dynamic_pressure.limit: ["1800 lbf/ft**2", "1900 lbf/ft**2"]
+""")
+    sweep, out = load_sweep(path), tmp_path / "out"
+    write = sweep_module.write_summaries
+    held = []
+
+    def write_checking_the_lock(report, spec):
+        with pytest.raises(SweepLocked):  # the lock is held meanwhile, and not re-entrant
+            with sweep_lock(out):
+                pass
+        held.append(True)
+        return write(report, spec)
+
+    monkeypatch.setattr(sweep_module, "write_summaries", write_checking_the_lock)
+    report = run_sweep(sweep, out, pool=FakePool(set()))
+    assert held == [True]
+    assert report.summaries == (out.resolve() / "summary.csv", out.resolve() / "summary.h5")
+    assert all(p.is_file() for p in report.summaries)
+    with sweep_lock(out):  # released afterwards
+        pass
+
+
 def test_warm_start_guesses_split_at_the_mode_change():
     t = np.arange(10.0)
     mode = np.array([0, 0, 0, 0, 1, 1, 1, 1, 1, 1], float)

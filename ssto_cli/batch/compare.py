@@ -23,10 +23,13 @@ it is the trapezoidal integral of that indicator over time.
 Two results are *comparable* when their cases name the same vehicle and the same final Mach
 number. The vehicle is identified by the digest of its checked configuration
 (:func:`ssto_cli.io.digest.vehicle_digest`: the same for a vehicle given as a file or inline,
-whatever the units are spelt in), the vehicle file being resolved against the case file's
-recorded path; when the file cannot be found from here, its file name is compared. A result
-that is not comparable with the first is named on stderr and flagged in its row
-(``comparable`` false, ``incomparable_reason``), and no fuel difference is given for it.
+whatever the units are spelt in; names and descriptions left out), as the result recorded it
+when it was computed (``/case@vehicle``). A result of an older version, which recorded none,
+is identified by its vehicle file as found now (resolved against the case file's recorded
+path); when that file cannot be found either, the vehicle is unknown and the result is not
+comparable: two vehicles of one name need not be the same vehicle. A result that is not
+comparable with the first is named on stderr and flagged in its row (``comparable`` false,
+``incomparable_reason``), and no fuel difference is given for it.
 """
 
 from __future__ import annotations
@@ -123,7 +126,9 @@ def case_facts(result: Result) -> CaseFacts:
         label = Path(config.vehicle.file).name
     else:
         label = str(config.vehicle.get("name", "inline vehicle"))
-    vehicle = vehicle_digest(config.vehicle, result.case.path or ".")
+    vehicle = result.case.vehicle
+    if not vehicle.startswith("sha256:"):  # recorded by older versions
+        vehicle = vehicle_digest(config.vehicle, result.case.path or ".")
     return CaseFacts(limits, float(config.target.final_mach), vehicle, label)
 
 
@@ -247,11 +252,14 @@ def _incomparable(facts: CaseFacts, ref: CaseFacts, ref_name: str) -> str:
     if ref.problem:
         return f"the first result ({ref_name}) cannot be read for comparison: {ref.problem}"
     reasons = []
-    if facts.vehicle.startswith("sha256:") and ref.vehicle.startswith("sha256:"):
-        same_vehicle = facts.vehicle == ref.vehicle
-    else:  # a vehicle file not found from here: its name is all there is to go by
-        same_vehicle = facts.vehicle_label == ref.vehicle_label
-    if not same_vehicle:
+    unknown = [f"{label}'s vehicle ({f.vehicle_label}: the file is not found from here and the "
+               "result records no vehicle digest)"
+               for label, f in (("the first", ref), ("this", facts))
+               if not f.vehicle.startswith("sha256:")]
+    if unknown:
+        reasons.append("cannot tell whether the vehicles are the same: unknown "
+                       + " and ".join(unknown))
+    elif facts.vehicle != ref.vehicle:
         reasons.append(f"a different vehicle ({facts.vehicle_label}, {facts.vehicle[:19]}; "
                        f"the first has {ref.vehicle_label}, {ref.vehicle[:19]})")
     if not math.isclose(facts.final_mach, ref.final_mach, rel_tol=1e-12):

@@ -16,7 +16,6 @@ import os
 import shlex
 import socket
 import sys
-import threading
 from collections.abc import Iterator
 from datetime import UTC, datetime
 from pathlib import Path
@@ -27,9 +26,6 @@ __all__ = ["LOCK_NAME", "SweepLocked", "sweep_lock"]
 LOCK_NAME: Final[str] = ".sweep.lock"
 """The lock file in a sweep directory."""
 
-_held: dict[Path, int] = {}  # directory -> nesting depth, for this process
-_guard = threading.Lock()
-
 
 class SweepLocked(RuntimeError):
     """The sweep directory is in use by another sweep (the message names it)."""
@@ -39,30 +35,17 @@ class SweepLocked(RuntimeError):
 def sweep_lock(directory: Path) -> Iterator[Path]:
     """Hold the lock of a sweep directory (created if missing) while the block runs.
 
-    Re-entrant within one process (the command and :func:`ssto_cli.batch.sweep.run_sweep`
-    both take it).
+    Only :func:`ssto_cli.batch.sweep.run_sweep` takes it. Not re-entrant: a second take,
+    even from the same process, is refused like another sweep's.
 
     Raises
     ------
     SweepLocked
-        When another process holds it.
+        When another sweep holds it.
     """
     import fcntl
 
     directory = Path(directory).resolve()
-    with _guard:
-        if directory in _held:
-            _held[directory] += 1
-            nested = True
-        else:
-            nested = False
-    if nested:
-        try:
-            yield directory / LOCK_NAME
-        finally:
-            with _guard:
-                _held[directory] -= 1
-        return
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / LOCK_NAME
     fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
@@ -78,13 +61,9 @@ def sweep_lock(directory: Path) -> Iterator[Path]:
                 f"{shlex.join(sys.argv)[:300]}\n").encode()
         os.ftruncate(fd, 0)
         os.pwrite(fd, text, 0)
-        with _guard:
-            _held[directory] = 1
         try:
             yield path
         finally:
-            with _guard:
-                del _held[directory]
             with contextlib.suppress(OSError):
                 os.ftruncate(fd, 0)
     finally:

@@ -799,6 +799,8 @@ class SweepReport:
     directory: Path
     pool: str
     interrupted: bool = False
+    summaries: tuple[Path, ...] = ()
+    """``summary.csv`` and ``summary.h5``, once :func:`run_sweep` has written them."""
 
     def count(self, status: str) -> int:
         """Number of cases with ``status``."""
@@ -829,10 +831,12 @@ def run_sweep(
     pool: Any = None,
     reuse_stale: bool = False,
 ) -> SweepReport:
-    """Run the cases of ``sweep`` that have no result in ``directory`` yet.
+    """Run the cases of ``sweep`` that have no result in ``directory`` yet; write the summaries.
 
-    The directory is locked meanwhile (:func:`ssto_cli.batch.lock.sweep_lock`): a sweep
-    running there already raises :class:`ssto_cli.batch.lock.SweepLocked`.
+    The summaries (:func:`write_summaries`) are written after an interruption too. The
+    directory is locked meanwhile, the summaries' writing included
+    (:func:`ssto_cli.batch.lock.sweep_lock`): a sweep running there already raises
+    :class:`ssto_cli.batch.lock.SweepLocked`.
 
     Parameters
     ----------
@@ -864,9 +868,11 @@ def run_sweep(
         still running were terminated; finished results stay).
     """
     with sweep_lock(directory):
-        return _run_sweep(sweep, Path(directory).resolve(), jobs=jobs, scheduler=scheduler,
-                          continuation=continuation, on_event=on_event, pool=pool,
-                          reuse_stale=reuse_stale)
+        report = _run_sweep(sweep, Path(directory).resolve(), jobs=jobs, scheduler=scheduler,
+                            continuation=continuation, on_event=on_event, pool=pool,
+                            reuse_stale=reuse_stale)
+        report.summaries = write_summaries(report, sweep)
+        return report
 
 
 def _run_sweep(sweep: Sweep, directory: Path, *, jobs: int | None, scheduler: str | None,

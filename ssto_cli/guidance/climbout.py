@@ -666,10 +666,11 @@ def guide_to_orbit(case: Case, model: AscentModel, *, steps: int = 240,
                         co.end, checks)
 
 
-def orbit_summary(case: Case, outcome: OrbitOutcome) -> dict[str, tuple[Any, str, str]]:
-    """The figures a flight to orbit adds to a guide result: key -> (value, unit, meaning).
+def orbit_summary(case: Case, outcome: OrbitOutcome) -> dict[str, Any]:
+    """The figures a flight to orbit adds to a guide result: key -> value.
 
-    A group (per limit) is a dict of such triples in the value's place.
+    Their units and meanings are in :data:`ssto_cli.results.quantities.FIGURES` under the
+    same keys; a group (per limit) is a dict of values in the value's place.
     """
     co = outcome.climbout
     fig = co.figures if co is not None else {}
@@ -687,43 +688,29 @@ def orbit_summary(case: Case, outcome: OrbitOutcome) -> dict[str, tuple[Any, str
         t_final = float(t[0]) if i == 0 else float(np.interp(
             case.target.final_mach, mach[i - 1:i + 1], t[i - 1:i + 1]))
     climb = a["time"] >= (co.samples["time"][0] if co is not None else math.inf)
-    out: dict[str, tuple[Any, str, str]] = {
-        "mass_in_orbit_kg": (get("mass_in_orbit_kg"), "kg",
-                             "mass in the circular orbit after the apogee burn (Eq. 4)"),
-        "apogee_error_m": (get("apogee_error_m"), "m",
-                           "apogee at the edge of the atmosphere minus the orbit's radius"),
-        "apogee_altitude_m": (get("apogee_altitude_m"), "m", "apogee altitude at the edge"),
-        "perigee_altitude_m": (get("perigee_altitude_m"), "m", "perigee altitude at the edge"),
-        "insertion_delta_v_m_s": (get("insertion_delta_v_m_s"), "m/s",
-                                  "circularization burn at apogee, V_LEO - V_a (Eq. 4)"),
-        "mass_at_edge_kg": (get("mass_at_edge_kg"), "kg", "mass at the edge of the atmosphere"),
-        "time_to_final_mach_s": (t_final, "s", "time to the final Mach number"),
-        "time_to_edge_s": (float(t[-1]) if outcome.success else nan, "s",
-                           "time to the edge of the atmosphere"),
-        "climbout_start_mach": (outcome.start_mach, "1",
-                                "Mach number where the climb-out law took over"),
-        "climbout_flight_path_angle": (co.gamma_c if co is not None else nan, "rad",
-                                       "climb angle the climb-out law chose"),
-        "climbout_measured_drag_scale": (get("measured_drag_scale"), "1",
-                                         "flown drag over the model's on the coast, measured"),
+    out: dict[str, Any] = {
+        "mass_in_orbit_kg": get("mass_in_orbit_kg"),
+        "apogee_error_m": get("apogee_error_m"),
+        "apogee_altitude_m": get("apogee_altitude_m"),
+        "perigee_altitude_m": get("perigee_altitude_m"),
+        "insertion_delta_v_m_s": get("insertion_delta_v_m_s"),
+        "mass_at_edge_kg": get("mass_at_edge_kg"),
+        "time_to_final_mach_s": t_final,
+        "time_to_edge_s": float(t[-1]) if outcome.success else nan,
+        "climbout_start_mach": outcome.start_mach,
+        "climbout_flight_path_angle": co.gamma_c if co is not None else nan,
+        "climbout_measured_drag_scale": get("measured_drag_scale"),
         "climbout_candidates": (
             "; ".join(f"{math.degrees(g):.2f} deg: {m:.0f} kg" for g, m in co.candidates)
-            if co is not None else "", "",
-            "climb angles the predictor tried, with their predicted mass in orbit"),
-        "climbout_handover_checks": (
-            "; ".join(f"t {tc:.0f} s: {mc:.0f} kg" for tc, mc in outcome.handover_checks), "",
-            "hand-over checks (start: predicted): time and best predicted mass in orbit"),
-        "climbout_cutoff_time_s": (co.cutoff_time_s if co is not None else nan, "s",
-                                   "time of the engine cutoff (predicted apogee on the orbit)"),
-        "climbout_wall_time_s": (co.wall_time_s if co is not None else nan, "s",
-                                 "wall time of the climb-out (predictions and flight)"),
+            if co is not None else ""),
+        "climbout_handover_checks": "; ".join(f"t {tc:.0f} s: {mc:.0f} kg"
+                                              for tc, mc in outcome.handover_checks),
+        "climbout_cutoff_time_s": co.cutoff_time_s if co is not None else nan,
+        "climbout_wall_time_s": co.wall_time_s if co is not None else nan,
         "climbout_max_throttle_rocket": (
-            float(np.max(a["throttle_rocket"][climb])) if climb.any() else nan, "1",
-            "largest rocket throttle in the climb-out"),
+            float(np.max(a["throttle_rocket"][climb])) if climb.any() else nan),
     }
     cons = outcome.climbout_constraints
     if cons:
-        out["climbout_max_overshoot"] = ({
-            k: (v["max_overshoot"], "1", f"largest relative overshoot above the {k} limit in "
-                                         "the climb-out") for k, v in cons.items()}, "", "")
+        out["climbout_max_overshoot"] = {k: v["max_overshoot"] for k, v in cons.items()}
     return out

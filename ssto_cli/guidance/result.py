@@ -19,7 +19,7 @@ from ssto_cli.reduced.cache import cached_reduced_trajectory
 from ssto_cli.reduced.reduce import ReducedTrajectory
 from ssto_cli.results.figures import trajectory_key_figures
 from ssto_cli.results.quantities import figure, figure_group, series
-from ssto_cli.results.record import CaseRecord, Result, Scalar, Stopwatch, SummaryValue
+from ssto_cli.results.record import CaseRecord, Result, Stopwatch, SummaryValue
 
 if TYPE_CHECKING:
     from ssto_cli.guidance.climbout import OrbitOutcome
@@ -137,9 +137,9 @@ def outcome_result(outcome: GuideOutcome, case: Case, *, record: CaseRecord | No
     if to_orbit is not None:  # the climb-out and the insertion (docs/models.md, section 9)
         from ssto_cli.guidance.climbout import orbit_summary
 
-        for key, (value, unit, text) in orbit_summary(case, to_orbit).items():
-            summary[key] = ({k: Scalar(*v) for k, v in value.items()} if isinstance(value, dict)
-                            else Scalar(value, unit, text))
+        for key, value in orbit_summary(case, to_orbit).items():
+            summary[key] = (figure_group(key, value) if isinstance(value, dict)
+                            else figure(key, value))
     success, message, end = ((f.success, f.message, f.end) if to_orbit is None
                              else (to_orbit.success, to_orbit.message, to_orbit.end))
     clock = clock or Stopwatch()

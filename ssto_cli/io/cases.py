@@ -94,6 +94,13 @@ class LoadedCase:
 
         return case_digest(self.config, self.path)
 
+    @property
+    def vehicle_digest(self) -> str:
+        """``sha256:<hex>`` of the checked vehicle (:func:`vehicle_digest`)."""
+        from ssto_cli.io.digest import vehicle_digest
+
+        return vehicle_digest(self.config.vehicle, self.path)
+
 
 class _UniqueKeyLoader(yaml.SafeLoader):
     """PyYAML's safe loader, refusing a key repeated within one mapping."""

@@ -37,10 +37,27 @@ class _UnitStrings(GenerateJsonSchema):
                                f"'{d.example}' (held in {d.si_unit})"}
 
 
+_BOUNDS = {"gt": "exclusiveMinimum", "ge": "minimum", "lt": "exclusiveMaximum",
+           "le": "maximum"}
+"""pydantic's names of a number's bounds -> JSON Schema's. pydantic writes its own where a
+bound sits on a union member (``start: "slow-end" | a positive number``)."""
+
+
+def _standard_bounds(node: Any) -> Any:
+    """``node`` with pydantic's bound keywords (``gt``, ...) as JSON Schema's, recursively."""
+    if isinstance(node, list):
+        return [_standard_bounds(item) for item in node]
+    if not isinstance(node, dict):
+        return node
+    numeric = node.get("type") in ("number", "integer")
+    return {(_BOUNDS[k] if numeric and k in _BOUNDS and not isinstance(v, dict | list) else k):
+            _standard_bounds(v) for k, v in node.items()}
+
+
 def case_json_schema() -> dict[str, Any]:
     """The case file's JSON Schema (draft 2020-12), as a JSON-ready mapping."""
     from ssto_cli.io.schema import CaseConfig
 
-    schema = CaseConfig.model_json_schema(schema_generator=_UnitStrings)
+    schema = _standard_bounds(CaseConfig.model_json_schema(schema_generator=_UnitStrings))
     return {"$schema": "https://json-schema.org/draft/2020-12/schema",
             "title": "ssto-cli case file", **schema}

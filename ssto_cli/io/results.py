@@ -169,6 +169,7 @@ def _write_all(h5: Any, result: Result) -> None:
         case.attrs["sha256"] = result.case.sha256
         case.attrs["yaml"] = result.case.yaml
         case.attrs["digest"] = result.case.digest
+        case.attrs["vehicle"] = result.case.vehicle
     prov = h5.create_group("provenance")
     if result.provenance is not None:
         p = result.provenance
@@ -376,7 +377,8 @@ def _read_layout(h5: Any, path: Path) -> Result:
     case = None
     if "sha256" in c:
         case = CaseRecord(**{k: _text(c.get(k, ""), f"/case {k}")
-                             for k in ("name", "sha256", "yaml", "path", "digest")})
+                             for k in ("name", "sha256", "yaml", "path", "digest",
+                                       "vehicle")})
     p = {k: _py(v) for k, v in _group(h5, "provenance").attrs.items()}
     provenance = None
     if "start_time" in p:

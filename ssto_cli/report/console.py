@@ -7,6 +7,7 @@ contract). The command layer prints through these, so that rich stays inside
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -22,8 +23,12 @@ def stdout_console() -> Console:
 
 
 def stderr_console() -> Console:
-    """A console on stderr (progress and logs)."""
-    return Console(stderr=True, highlight=False)
+    """A console on stderr (progress and logs).
+
+    Into a file or a pipe (a log, ``2>&1 | tee``) a line stays one line, however long: rich
+    would otherwise break it at 80 columns, the width it assumes there.
+    """
+    return Console(stderr=True, highlight=False, soft_wrap=not sys.stderr.isatty())
 
 
 def print_wide(renderable: RenderableType) -> None:

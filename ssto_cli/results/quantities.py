@@ -158,10 +158,31 @@ FIGURES: Final[dict[str, Quantity]] = {
     "rms_output_error_settled": Q("1", "RMS relative error of the controller output against its "
                                        "reference after the transient"),
     "switches": Q("", "controller and engine-mode changes"),
+    # a guided flight to orbit: the climb-out and the insertion (with mass_in_orbit_kg)
+    "apogee_error_m": Q("m", "apogee at the edge of the atmosphere minus the orbit's radius"),
+    "apogee_altitude_m": Q("m", "apogee altitude at the edge"),
+    "perigee_altitude_m": Q("m", "perigee altitude at the edge"),
+    "insertion_delta_v_m_s": Q("m/s", "circularization burn at apogee, V_LEO - V_a (Eq. 4)"),
+    "mass_at_edge_kg": Q("kg", "mass at the edge of the atmosphere"),
+    "time_to_edge_s": Q("s", "time to the edge of the atmosphere"),
+    "climbout_start_mach": Q("1", "Mach number where the climb-out law took over"),
+    "climbout_flight_path_angle": Q("rad", "climb angle the climb-out law chose"),
+    "climbout_measured_drag_scale": Q("1", "flown drag over the model's on the coast, "
+                                           "measured"),
+    "climbout_candidates": Q("", "climb angles the predictor tried, with their predicted mass "
+                                 "in orbit"),
+    "climbout_handover_checks": Q("", "hand-over checks (start: predicted): time and best "
+                                      "predicted mass in orbit"),
+    "climbout_cutoff_time_s": Q("s", "time of the engine cutoff (predicted apogee on the "
+                                     "orbit)"),
+    "climbout_wall_time_s": Q("s", "wall time of the climb-out (predictions and flight)"),
+    "climbout_max_throttle_rocket": Q("1", "largest rocket throttle in the climb-out"),
     # per limit (groups keyed by the limited quantity)
     "max_overshoot": Q("1", "largest relative overshoot above the {key} limit"),
     "time_over_limit_s": Q("s", "time above the {key} limit"),
     "limit": Q("", "the {key} limit"),
+    "climbout_max_overshoot": Q("1", "largest relative overshoot above the {key} limit in the "
+                                     "climb-out"),
 }
 """Key figures of a result's summary, by name. ``{...}`` fields in a description are filled
 by :func:`figure` from its keyword arguments; a group's ``{key}`` by :func:`figure_group`. The

@@ -111,6 +111,10 @@ class CaseRecord:
         ``sha256:<hex>`` of the resolved case with every default filled in
         (:func:`ssto_cli.io.digest.case_digest`): what was computed, however it was spelt. A
         changed default gives another digest; ``""`` when unknown (older files).
+    vehicle
+        ``sha256:<hex>`` of the vehicle as it was flown, its file's content checked
+        (:func:`ssto_cli.io.digest.vehicle_digest`): what ``ssto compare`` tells vehicles
+        apart by, whatever became of the file since; ``""`` when unknown (older files).
     """
 
     name: str
@@ -118,12 +122,14 @@ class CaseRecord:
     yaml: str
     path: str = ""
     digest: str = ""
+    vehicle: str = ""
 
     @classmethod
     def from_loaded(cls, loaded: Any) -> CaseRecord:
         """Build from a :class:`ssto_cli.io.cases.LoadedCase`."""
         return cls(name=loaded.name, sha256=loaded.sha256, yaml=loaded.text,
-                   path=str(loaded.path), digest=str(getattr(loaded, "digest", "")))
+                   path=str(loaded.path), digest=str(getattr(loaded, "digest", "")),
+                   vehicle=str(getattr(loaded, "vehicle_digest", "")))
 
 
 @dataclass(frozen=True)
