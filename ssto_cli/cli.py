@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
+from typer.core import TyperArgument, TyperCommand
 
 from ssto_cli import __version__
 from ssto_cli.runtime import EXIT_INTERRUPTED
@@ -84,7 +85,43 @@ field; nothing is written); 3 internal error (a bug; a traceback is printed); 13
 Tables and JSON go to stdout; progress and warnings go to stderr.
 """
 
-app = typer.Typer(
+class _MetavarArgument(TyperArgument):
+    """An argument shown by its metavar alone (``RESULT.h5...``).
+
+    Typer prints an argument's Python type beside its metavar in the help (``<path>``,
+    ``<list[Path]>``) and braces it in the usage line (``{CASE.yaml}``); the metavar already
+    says what to give.
+    """
+
+    def display_type_rich(self, ctx: Any) -> str | None:  # noqa: D102
+        return None if self.metavar is not None else super().display_type_rich(ctx)
+
+    def _usage_display_name(self) -> str:
+        name = self.display_name_raw
+        if self.nargs != 1 and not name.endswith("..."):
+            name += "..."
+        return name if self.required else f"[{name}]"
+
+
+class _Command(TyperCommand):
+    """A command whose arguments are :class:`_MetavarArgument`."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        for param in self.params:
+            if type(param) is TyperArgument:
+                param.__class__ = _MetavarArgument
+
+
+class _App(typer.Typer):
+    """``typer.Typer`` whose commands are :class:`_Command` unless told otherwise."""
+
+    def command(self, *args: Any, cls: type[TyperCommand] | None = None,
+                **kwargs: Any) -> Any:  # noqa: D102
+        return super().command(*args, cls=cls or _Command, **kwargs)
+
+
+app = _App(
     name="ssto",
     help=_HELP,
     no_args_is_help=True,
@@ -409,7 +446,7 @@ def _finish_run(result: Result, out: Path | None, loaded: LoadedCase, plot_dir: 
 
         lim = enabled_limits(loaded.case)
         run = (label, {k: s.values for k, s in result.arrays.items()})
-        plots.plot_altitude_velocity(plot_dir / "altitude_velocity.png", [run],
+        plots.plot_altitude_speed(plot_dir / "altitude_speed.png", [run],
                                      lim["dynamic_pressure"], lim["heating"], title=title)
         plots.plot_constraints(plot_dir / "constraints.png", [run], lim)
         plots.plot_controls(plot_dir / "controls.png", [run])
@@ -508,9 +545,9 @@ def reduce(
     out: Annotated[Path | None, typer.Option("--out", "-o", metavar="RESULT.h5",
                                              help="Result file (default: under runs/).")] = None,
     order: Annotated[int | None, typer.Option(
-        "--order", min=0, max=1, show_default="the case's guidance.manifold_order",
+        "--order", metavar="0|1", min=0, max=1, show_default="the case's guidance.manifold_order",
         help="Slow-manifold order: 0 (gamma_s = 0) or 1 (gamma_s = gamma_1, Eq. 23a).")] = None,
-    steps: Annotated[int, typer.Option("--steps", min=10, max=5000,
+    steps: Annotated[int, typer.Option("--steps", metavar="N", min=10, max=5000,
                                        help="Energy steps of the march.")] = 240,
     plot: Annotated[Path | None, typer.Option("--plot", metavar="DIR", help=_PLOT_HELP)] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q",
@@ -611,7 +648,7 @@ def guide(
     out: Annotated[Path | None, typer.Option("--out", "-o", metavar="RESULT.h5",
                                              help="Result file (default: under runs/).")] = None,
     plot: Annotated[Path | None, typer.Option("--plot", metavar="DIR", help=_PLOT_HELP)] = None,
-    steps: Annotated[int, typer.Option("--steps", min=10, max=5000,
+    steps: Annotated[int, typer.Option("--steps", metavar="N", min=10, max=5000,
                                        help="Energy steps of the slow trajectory the guidance "
                                             "follows.")] = 240,
     slow: Annotated[Path | None, typer.Option(
@@ -813,7 +850,7 @@ def sweep(
 
     Example: ssto sweep configs/sweeps/qmax.yaml --jobs 2
     """
-    from ssto_cli.batch.sweep import load_sweep, run_sweep, summary_table, write_summaries
+    from ssto_cli.batch.sweep import load_sweep, run_sweep, summary_table
     from ssto_cli.io.cases import CaseError
 
     try:
@@ -833,12 +870,10 @@ def sweep(
     except OSError as exc:
         fail(f"{directory}: cannot create the sweep directory ({exc.strerror or exc})")
 
-    from ssto_cli.batch.lock import sweep_lock
     from ssto_cli.report.console import count_progress
 
     try:
-        with sweep_lock(directory), count_progress(f"sweep {spec.name}",
-                                                   len(spec.cases)) as bar:
+        with count_progress(f"sweep {spec.name}", len(spec.cases)) as bar:
             def on_event(kind: str, row: CaseRow) -> None:
                 if kind == "start":
                     return
@@ -855,7 +890,6 @@ def sweep(
             report = run_sweep(spec, directory, jobs=jobs, scheduler=scheduler,
                                continuation=False if no_continuation else None,
                                on_event=on_event, reuse_stale=reuse_stale)
-            csv_path, h5_path = write_summaries(report, spec)
     except RuntimeError as exc:  # the directory in use, no Dask scheduler
         fail(str(exc))
     header, rows = summary_table(report, spec)
@@ -863,7 +897,7 @@ def sweep(
         from ssto_cli.report.batch_tables import sweep_summary_table
 
         _print_wide(sweep_summary_table(spec, report, header, rows))
-    info(f"wrote {csv_path} and {h5_path}")
+    info(f"wrote {' and '.join(map(str, report.summaries))}")
     counts = {s: report.count(s) for s in ("ok", "failed", "bad-input", "crashed")}
     info("cases: " + ", ".join(f"{v} {k}" for k, v in counts.items() if v)
          + (f" ({sum(r.reused for r in report.rows)} done in an earlier run)"
@@ -907,7 +941,7 @@ def montecarlo(
         help="Campaign directory (default: runs/montecarlo-<case>-seed<S>); a rerun resumes "
              "it.")] = None,
     plot: Annotated[Path | None, typer.Option("--plot", metavar="DIR", help=_PLOT_HELP)] = None,
-    steps: Annotated[int, typer.Option("--steps", min=10, max=5000,
+    steps: Annotated[int, typer.Option("--steps", metavar="N", min=10, max=5000,
                                        help="Energy steps of the slow trajectory the guidance "
                                             "follows.")] = 240,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as one JSON "

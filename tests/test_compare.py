@@ -55,7 +55,7 @@ def ascent(fuel_scale: float = 1.0, kind: str = "optimize", record: CaseRecord |
     heating[t > 900.0] = 1.5 * HEAT_LIMIT
     arrays = {
         "time": Series(t, "s"), "mach": Series(mach, "1"), "mass": Series(mass, "kg"),
-        "velocity": Series(300.0 * mach, "m/s"), "altitude": Series(13_000.0 + 2_000.0 * mach, "m"),
+        "speed": Series(300.0 * mach, "m/s"), "altitude": Series(13_000.0 + 2_000.0 * mach, "m"),
         "dynamic_pressure": Series(q, "Pa"), "axial_load": Series(axial, "g0"),
         "normal_load": Series(0.5 * np.ones_like(t), "g0"), "heating": Series(heating, "W/m**2"),
     }
@@ -135,6 +135,31 @@ def test_different_final_mach_or_vehicle_is_not_comparable(tmp_path):
     assert rows[3]["comparable"] and rows[3]["fuel_difference_pct"] == pytest.approx(1.0)
 
 
+def test_vehicles_are_told_apart_by_the_recorded_digest_not_by_name(tmp_path):
+    from ssto_cli.io.cases import load_case
+
+    gone = QUICK.read_text().replace("file: ../vehicles/winged-cone.yaml",
+                                     f"file: {tmp_path / 'gone' / 'winged-cone.yaml'}")
+    recorded = CaseRecord.from_loaded(load_case(QUICK)).vehicle
+    assert recorded.startswith("sha256:")
+
+    def run(name, text, vehicle):
+        record = CaseRecord("quick", "0" * 64, text, str(tmp_path / f"{name}.yaml"),
+                            vehicle=vehicle)
+        return tmp_path / f"{name}.h5", ascent(1.01, record=record)
+
+    rows = [r.row for r in compare_rows([
+        (tmp_path / "ref.h5", ascent()),
+        run("moved", gone, recorded),  # its file is gone: the recorded digest still tells
+        run("other", gone, "sha256:" + "1" * 64),  # a vehicle file of the same name, changed
+        run("old", gone, ""),  # an older result: neither the digest nor the file is there
+    ])]
+    assert rows[1]["comparable"], rows[1]["incomparable_reason"]
+    assert not rows[2]["comparable"] and "different vehicle" in rows[2]["incomparable_reason"]
+    assert not rows[3]["comparable"]
+    assert "cannot tell whether the vehicles are the same" in rows[3]["incomparable_reason"]
+
+
 def write_pair(tmp_path):
     a, b = tmp_path / "a.h5", tmp_path / "b.h5"
     write_result(a, ascent())
@@ -186,7 +211,7 @@ def test_cli_plots_what_the_results_support(tmp_path):
     res = runner.invoke(app, ["compare", str(a), str(b), "--plot", str(figs), "--json"])
     assert res.exit_code == 0, res.output
     written = sorted(p.name for p in figs.glob("*.png"))
-    assert written == ["fig2_altitude_velocity.png", "fig3_reduced_full.png",
+    assert written == ["fig2_altitude_speed.png", "fig3_reduced_full.png",
                        "fig6_constraints.png"]
     doc = json.loads(res.stdout)
     assert set(doc["figures"]["skipped"]) == {"fig4_dynamic_pressure", "fig5_slow_manifold"}
@@ -202,7 +227,7 @@ def test_cli_plots_what_the_results_support(tmp_path):
     res = runner.invoke(app, ["compare", str(tmp_path / "g.h5"), "--plot", str(figs2)])
     assert res.exit_code == 0, res.output
     assert sorted(p.name for p in figs2.glob("*.png")) == [
-        "fig2_altitude_velocity.png", "fig4_dynamic_pressure.png", "fig5_slow_manifold.png",
+        "fig2_altitude_speed.png", "fig4_dynamic_pressure.png", "fig5_slow_manifold.png",
         "fig6_constraints.png"]
     assert "skipped fig3_reduced_full: needs a reduce and an optimize result" in res.stderr
 
