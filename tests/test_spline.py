@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import BSpline
 
-from ssto_cli.numerics.spline import BSpline1D, BSpline2D
+from ssto_cli.numerics.spline import BSpline1D, BSpline2D, local_forms, share_cells
 
 RNG = np.random.default_rng(1976)
 
@@ -248,3 +248,82 @@ def test_2d_clamping_and_broadcasting(surface):
     assert float(f(10.0)) == pytest.approx(surface(surface.x_max, surface.y_max), rel=1e-13)
     grid = surface(np.linspace(0, 4, 5)[:, None], np.linspace(-1, 2, 3)[None, :])
     assert grid.shape == (5, 3)
+
+
+# --- the SX form (local polynomials of each cell, a table look-up) --------------------------
+@pytest.fixture(scope="module")
+def on_grid() -> tuple[BSpline1D, BSpline2D, BSpline2D]:
+    """Splines whose knots lie on uniform grids (not-a-knot ends give double-width cells)."""
+    x = np.linspace(-2.0, 6.0, 17)
+    y = np.linspace(0.0, 3.0, 7)
+    s1 = BSpline1D.interpolate(x, np.sin(x) + 0.1 * x**2)
+    z = np.sin(x)[:, None] * np.cos(y)[None, :] + 0.05 * x[:, None] * y[None, :] ** 2
+    return s1, BSpline2D.interpolate(x, y, z), BSpline2D.interpolate(x, y, np.exp(-z))
+
+
+def _value_and_derivatives(spline, n_args, local):
+    args = [ca.SX.sym(f"a{i}") for i in range(n_args)]
+    if local:
+        with local_forms():
+            value = spline(*args)
+    else:
+        value = spline(*args)
+    v = ca.vertcat(*args)
+    jac = ca.jacobian(value, v)
+    hess = ca.hessian(value, v)[0]
+    return ca.Function("f", args, [value, jac, hess])
+
+
+@pytest.mark.parametrize("which", [0, 1])
+def test_sx_form_equals_the_bspline_node_with_its_derivatives(on_grid, which):
+    spline = on_grid[which]
+    n_args = 1 if which == 0 else 2
+    lo = [spline.x_min] + ([spline.y_min] if n_args == 2 else [])
+    hi = [spline.x_max] + ([spline.y_max] if n_args == 2 else [])
+    local = _value_and_derivatives(spline, n_args, True)
+    node = _value_and_derivatives(spline, n_args, False)
+    assert local.is_a("SXFunction")
+    points = [RNG.uniform(a - 0.5, b + 0.5, 300) for a, b in zip(lo, hi, strict=True)]
+    knots = np.unique(spline.knots if n_args == 1 else spline.knots_x)
+    points[0][:knots.size] = knots  # on the cells' edges too
+    for p in zip(*points, strict=True):
+        for a, b in zip(local(*p), node(*p), strict=True):
+            np.testing.assert_allclose(np.array(a), np.array(b), rtol=1e-11, atol=1e-11)
+
+
+def test_sx_form_has_one_look_up_per_grid_and_argument(on_grid):
+    s1, s2a, s2b = on_grid
+    share_cells(s2a, s2b)
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+
+    def calls(f):
+        return sum(f.instruction_id(k) == ca.OP_CALL for k in range(f.n_instructions()))
+
+    with local_forms():
+        e = s2a(x, y) + s2b(x, y) * s2a(x, y) + s1(x) + s1(x * 1.0)
+    f = ca.Function("f", [x, y], [e])
+    assert calls(f) == 2  # one table for the two shared 2-D splines, one for the 1-D
+    assert calls(ca.Function("g", [x, y], [s2a(x, y) + s2b(x, y)])) == 2  # bspline nodes
+    # matrix arguments element by element, and MX through the SX function
+    with local_forms():
+        xm = ca.SX.sym("xm", 2, 3)
+        m = ca.Function("m", [xm], [s1(xm)])
+        xmx = ca.MX.sym("xmx", 2)
+        mx = ca.Function("mx", [xmx], [s1(xmx)])
+    pts = RNG.uniform(-2.0, 6.0, (2, 3))
+    np.testing.assert_allclose(np.array(m(pts)), s1(pts), rtol=1e-12)
+    np.testing.assert_allclose(np.array(mx(pts[:, 0])).ravel(), s1(pts[:, 0]), rtol=1e-12)
+    # pickling keeps the sharing and rebuilds the table
+    again = pickle.loads(pickle.dumps(s2b))
+    with local_forms():
+        np.testing.assert_allclose(float(ca.Function("p", [x, y], [again(x, y)])(1.3, 0.7)),
+                                   s2b(1.3, 0.7), rtol=1e-12)
+
+
+def test_knots_off_a_uniform_grid_keep_the_bspline_node(wiggly):
+    x = ca.SX.sym("x")
+    with local_forms():
+        f = ca.Function("f", [x], [wiggly(x)])
+    assert wiggly._cells() is None
+    assert "_casadi_local" not in wiggly.__dict__ and "_casadi_function" in wiggly.__dict__
+    np.testing.assert_allclose(float(f(3.3)), wiggly(3.3), rtol=1e-12)

@@ -55,7 +55,7 @@ from numpy.typing import ArrayLike
 
 from ssto_cli.model.constants import G0
 from ssto_cli.numerics import xp
-from ssto_cli.numerics.spline import BSpline1D
+from ssto_cli.numerics.spline import BSpline1D, share_cells
 
 __all__ = [
     "AtmosphereRangeError",
@@ -394,6 +394,11 @@ class SmoothAtmosphere:
     speed_of_sound_spline: BSpline1D
     temperature_spline: BSpline1D
     ln_pressure_spline: BSpline1D
+
+    def __post_init__(self) -> None:
+        # one cell look-up per altitude in the CasADi forms (ssto_cli.numerics.spline)
+        share_cells(self.ln_density_spline, self.speed_of_sound_spline,
+                    self.temperature_spline, self.ln_pressure_spline)
 
     @classmethod
     def from_us76(

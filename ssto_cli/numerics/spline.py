@@ -26,6 +26,23 @@ it can be ``expand``-ed: the call stays a call. Jacobians and Hessians are taken
 call by CasADi, from the derivative B-splines. So ``casadi.Function("f", [x], [spl(x)])`` works
 for ``x = SX.sym(...)`` and ``x = MX.sym(...)``, with or without ``expand``.
 
+SX form
+-------
+Inside :func:`local_forms` a spline whose breakpoints lie on a uniform grid (the fitted
+atmosphere, the engine decks) is instead written in SX as the polynomial of the argument's
+cell: the cell index j = floor((x - x_min) / h) (held in range), the local coordinate
+s = (x - x_min) / h - j - 1/2 and the cell's Taylor coefficients about its middle, read from
+a table by one call node (a degree-0 ``casadi.bspline`` of j), then Horner's rule; in 2-D the
+tensor product, coefficient c_ab of s^a t^b. The value is the same polynomial piece as the
+B-spline's (to rounding, about 1e-15 relative), and so are its derivatives; but floor has zero
+derivative, so CasADi's Jacobians and Hessians are SX arithmetic in s, not calls of derivative
+B-splines. Splines of one grid can share one table (:func:`share_cells`), and look-ups at
+structurally equal arguments are one call, so that an expression pays one call per table and
+point. The Taylor coefficients are c_m = h^m s^(m)(middle) / m!, from the B-spline basis
+functions' derivatives (scipy) at the cells' middles (a cell lies inside one knot interval,
+since the cells are the grid's). This is what the optimizer's point functions use; they spend
+most of IPOPT's time in such derivatives.
+
 Sources: C. de Boor, *A Practical Guide to Splines*, rev. ed., Springer, 2001 (B-spline
 definitions, derivative formula); scipy.interpolate (``make_interp_spline``, ``make_lsq_spline``,
 ``BSpline``); CasADi ``bspline`` (coefficients of a tensor-product spline in column-major order:
@@ -34,6 +51,11 @@ the first dimension's basis index runs fastest).
 
 from __future__ import annotations
 
+import math
+import threading
+from collections import deque
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -45,10 +67,10 @@ from scipy.interpolate import BSpline, NdBSpline, make_interp_spline, make_lsq_s
 
 from ssto_cli.numerics import xp
 
-__all__ = ["BSpline1D", "BSpline2D", "SplineStack2D"]
+__all__ = ["BSpline1D", "BSpline2D", "SplineStack2D", "local_forms", "share_cells"]
 
 # Derived objects rebuilt on demand (CasADi functions and scipy splines are not pickled).
-_CACHE_KEYS = ("_casadi_function", "_scipy")
+_CACHE_KEYS = ("_casadi_function", "_casadi_local", "_scipy")
 
 
 def _readonly(a: ArrayLike) -> np.ndarray:
@@ -76,6 +98,131 @@ def _check_knots(
         )
 
 
+def _uniform_cells(
+    knots: np.ndarray, degree: int, lo: float, hi: float
+) -> tuple[float, int] | None:
+    """(h, n): cells of width h covering [lo, hi] on each of which the spline is one polynomial.
+
+    The breakpoints (distinct knots inside the base interval) must all lie on one uniform grid
+    from ``lo`` (within 1e-9 of a step); h is the smallest gap between them, and a cell is
+    then inside one knot interval. None when they do not (or when the cells would exceed
+    :data:`MAX_CELLS`).
+    """
+    t = knots[(knots >= knots[degree]) & (knots <= knots[-degree - 1])]
+    breaks = np.unique(np.concatenate([t[(t > lo) & (t < hi)], [lo, hi]]))
+    h = float(np.min(np.diff(breaks)))
+    steps = (breaks - lo) / h
+    if np.max(np.abs(steps - np.round(steps))) > 1e-9 * max(1.0, steps[-1]):
+        return None
+    n = int(round(steps[-1]))
+    return (h, n) if n <= MAX_CELLS else None
+
+
+MAX_CELLS = 20000
+"""Largest number of cells per axis of a spline's local-polynomial form (above it the spline
+is evaluated by a call of CasADi's ``bspline`` node)."""
+
+
+def _cell_coordinate(x: Any, lo: float, h: float, n: int) -> tuple[Any, Any]:
+    """(j, s): the cell index and the local coordinate of x in cells of width h from ``lo``.
+
+    j = floor((x - lo) / h), held in [0, n - 1], and s = (x - lo) / h - j - 1/2, in [-1/2, 1/2]
+    about the cell's middle. floor has zero derivative, so that s carries all of x's.
+    """
+    w = (x - lo) / h
+    j = ca.fmin(ca.fmax(ca.floor(w), 0.0), float(n - 1))
+    return j, w - j - 0.5
+
+
+def _horner(coeffs: list[Any], s: Any) -> Any:
+    """sum_m coeffs[m] s^m by Horner's rule."""
+    value = coeffs[-1]
+    for c in reversed(coeffs[:-1]):
+        value = value * s + c
+    return value
+
+
+def _cell_table(cells: tuple[int, ...], values: np.ndarray) -> ca.Function:
+    """A CasADi function of the cell indices returning the ``values[j0, j1, ..., :]`` row.
+
+    A piecewise-constant (degree-0) ``casadi.bspline`` on the integer grid, evaluated at the
+    cell's middle; called from SX it is a call node whose argument is piecewise constant.
+    """
+    js = [ca.MX.sym(f"j{d}") for d in range(len(cells))]
+    m = values.shape[-1]
+    # casadi.bspline: the first dimension's basis index runs fastest, the m outputs fastest of all
+    order = list(range(len(cells)))[::-1] + [len(cells)]
+    flat = np.transpose(values, order).ravel()
+    grid = [np.arange(n + 1, dtype=float).tolist() for n in cells]
+    value = ca.bspline(ca.vertcat(*[j + 0.5 for j in js]), ca.DM(flat.tolist()), grid,
+                       [0] * len(cells), m, {})
+    return ca.Function("spline_cells", js, [value], {"never_inline": True})
+
+
+def _taylor_basis(knots: np.ndarray, degree: int, lo: float, h: float, n: int) -> np.ndarray:
+    """(n, degree + 1, basis): Taylor coefficients of the basis functions in each cell.
+
+    Entry (c, m, i) is the m-th coefficient, in s = (x - middle) / h, of basis function i at
+    the middle of cell c (n cells of width h from ``lo``).
+    """
+    nb = knots.size - degree - 1
+    basis = BSpline(knots, np.eye(nb), degree, extrapolate=False)
+    mids = lo + (np.arange(n) + 0.5) * h
+    return np.stack([(basis.derivative(m) if m else basis)(mids) * h**m / math.factorial(m)
+                     for m in range(degree + 1)], axis=1)
+
+
+class _CellGroup:
+    """Splines on one grid whose SX forms read one shared cell table (:func:`share_cells`)."""
+
+    def __init__(self, splines: tuple[Any, ...]) -> None:
+        self.splines = splines
+        self._table: tuple[ca.Function, list[int]] | None = None
+
+    def table(self) -> tuple[ca.Function, list[int]]:
+        if self._table is None:
+            parts = [s._taylor_table() for s in self.splines]
+            firsts = np.cumsum([0] + [p.shape[-1] for p in parts[:-1]]).tolist()
+            values = np.concatenate(parts, axis=-1)
+            cells = tuple(n for _, n in self.splines[0]._cells())
+            self._table = (_cell_table(cells, values), firsts)
+        return self._table
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"splines": self.splines, "_table": None}
+
+
+def _table_of(spline: Any) -> tuple[ca.Function, int]:
+    """The cell table a spline's SX form reads, and the column of its first coefficient."""
+    group = spline.__dict__.get("_cell_group")
+    if group is None:
+        group = _CellGroup((spline,))
+        object.__setattr__(spline, "_cell_group", group)
+    table, firsts = group.table()
+    return table, firsts[next(i for i, s in enumerate(group.splines) if s is spline)]
+
+
+def share_cells(*splines: Any) -> None:
+    """Let splines on one knot grid share one cell look-up in their SX forms.
+
+    Each spline's SX form (module docstring, "SX form") reads its cell's polynomial from a
+    table through one call node; splines evaluated at the same argument (an atmosphere's
+    density and speed of sound at one altitude, an engine's thrust coefficient and specific
+    impulse at one Mach number and altitude) then share that call, which CasADi's common
+    subexpression elimination merges, and its derivatives. Splines that are not on one grid
+    (knots, degrees, clamping range) or have no SX form are left alone.
+    """
+    keyed: dict[Any, list[Any]] = {}
+    for s in splines:
+        if s._cells() is not None:
+            keyed.setdefault(repr(s._grid_key()), []).append(s)
+    for members in keyed.values():
+        group = _CellGroup(tuple(members))
+        for s in members:
+            s.__dict__.pop("_casadi_local", None)
+            object.__setattr__(s, "_cell_group", group)
+
+
 def _scalar_or_array(value: np.ndarray, like: Any) -> float | np.ndarray:
     return float(value) if np.ndim(like) == 0 else value
 
@@ -92,6 +239,76 @@ def _call_symbolic(fn: ca.Function, *args: Any) -> Any:
         return fn(*args)
     rows = [ca.reshape(a, 1, n) if isinstance(a, ca.SX | ca.MX | ca.DM) else a for a in args]
     return ca.reshape(fn.map(n)(*rows), shape[0], shape[1])
+
+
+class _LocalForms(threading.local):
+    def __init__(self) -> None:
+        self.depth = 0
+        self.memo: dict[int, tuple[ca.Function, deque[tuple[tuple[Any, ...], Any]]]] = {}
+
+
+_LOCAL = _LocalForms()
+
+
+@contextmanager
+def local_forms() -> Iterator[None]:
+    """Within this block, splines called with CasADi arguments give their SX form.
+
+    The SX form (module docstring) has no call of CasADi's ``bspline`` node: only a
+    piecewise-constant table look-up whose argument, the cell index, has zero derivative,
+    so the Jacobians and Hessians of an expression are SX arithmetic but for that look-up.
+    Look-ups of one table at structurally equal arguments are one call (the last
+    :data:`_MEMO` of each table are remembered). Outside the block the spline is the
+    ``bspline`` call node. Re-entrant; per thread.
+    """
+    _LOCAL.depth += 1
+    try:
+        yield
+    finally:
+        _LOCAL.depth -= 1
+
+
+def _local_active() -> bool:
+    return _LOCAL.depth > 0
+
+
+_MEMO = 32
+"""Look-ups remembered per table, to be shared by later look-ups at equal arguments."""
+
+
+def _lookup(table: ca.Function, args: tuple[Any, ...]) -> Any:
+    """``table(*args)``, one call node for structurally equal ``args``."""
+    held = _LOCAL.memo.get(id(table))
+    if held is None or held[0] is not table:
+        held = _LOCAL.memo[id(table)] = (table, deque(maxlen=_MEMO))
+    entries = held[1]
+    for prev, out in entries:
+        if all(ca.is_equal(a, b, _EQUAL_DEPTH) for a, b in zip(args, prev, strict=True)):
+            return out
+    out = table(*args)
+    entries.append((args, out))
+    return out
+
+
+_EQUAL_DEPTH = 64
+"""Depth to which two look-up arguments are compared (``casadi.is_equal``)."""
+
+
+def _call_local(spline: Any, local_sx: Any, *args: Any) -> Any:
+    """A spline's SX form on CasADi arguments: element-wise in SX, through its function in MX."""
+    shaped = [a for a in args if isinstance(a, ca.SX | ca.MX | ca.DM)]
+    if not all(isinstance(a, ca.SX | ca.DM) for a in shaped):
+        return _call_symbolic(spline._casadi_local, *args)
+    shape = shaped[0].shape
+    for a in shaped[1:]:
+        if a.shape != shape:
+            raise ValueError(f"symbolic arguments must have one shape, got {shape} and {a.shape}")
+    out = ca.SX(shape[0], shape[1])
+    for i in range(shape[0]):
+        for k in range(shape[1]):
+            out[i, k] = local_sx(*[ca.SX(a[i, k]) if isinstance(a, ca.SX | ca.DM) else a
+                                   for a in args])
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -231,6 +448,37 @@ class BSpline1D:
         # expansion of the BSpline node; see the module docstring.
         return ca.Function("bspline1d", [x], [value], {"never_inline": True})
 
+    def _cells(self) -> tuple[tuple[float, int], ...] | None:
+        cells = _uniform_cells(self.knots, self.degree, self.x_min, self.x_max)
+        return None if cells is None else (cells,)
+
+    def _grid_key(self) -> tuple[Any, ...]:
+        return (self._cells(), self.degree, self.x_min, self.x_max)
+
+    def _taylor_table(self) -> np.ndarray:
+        """(cells, degree + 1): each cell's polynomial in s = (x - middle) / h."""
+        cells = self._cells()
+        assert cells is not None
+        ((h, n),) = cells
+        d = _taylor_basis(self.knots, self.degree, self.x_min, h, n)
+        return d @ self.coeffs
+
+    def _local_sx(self, x: Any) -> Any:
+        """s(x) for an SX scalar x as its cell's polynomial (module docstring, "SX form")."""
+        cells = self._cells()
+        assert cells is not None
+        ((h, n),) = cells
+        table, first = _table_of(self)
+        j, s = _cell_coordinate(ca.fmin(ca.fmax(x, self.x_min), self.x_max), self.x_min, h, n)
+        c = _lookup(table, (j,))
+        return _horner([c[first + m] for m in range(self.degree + 1)], s)
+
+    @cached_property
+    def _casadi_local(self) -> ca.Function:
+        x = ca.SX.sym("x")
+        with local_forms():
+            return ca.Function("bspline1d", [x], [self._local_sx(x)])
+
     def __call__(self, x: Any) -> Any:
         """Evaluate s(x) at the clamped argument.
 
@@ -246,6 +494,8 @@ class BSpline1D:
             ``s(clip(x, x_min, x_max))``, shaped like ``x``.
         """
         if xp.is_symbolic(x):
+            if _local_active() and self._cells() is not None:
+                return _call_local(self, self._local_sx, x)
             return _call_symbolic(self._casadi_function, x)
         xc = np.clip(np.asarray(x, dtype=float), self.x_min, self.x_max)
         return _scalar_or_array(self._scipy(xc), x)
@@ -391,6 +641,51 @@ class BSpline2D:
         )
         return ca.Function("bspline2d", [x, y], [value], {"never_inline": True})
 
+    def _cells(self) -> tuple[tuple[float, int], ...] | None:
+        cx = _uniform_cells(self.knots_x, self.degree_x, self.x_min, self.x_max)
+        cy = _uniform_cells(self.knots_y, self.degree_y, self.y_min, self.y_max)
+        return None if cx is None or cy is None else (cx, cy)
+
+    def _grid_key(self) -> tuple[Any, ...]:
+        return (self._cells(), self.degree_x, self.degree_y, self.x_min, self.x_max,
+                self.y_min, self.y_max)
+
+    def _taylor_table(self) -> np.ndarray:
+        """(cells x, cells y, (degree_x + 1) (degree_y + 1)): each cell's polynomial.
+
+        Column a (degree_y + 1) + b holds the coefficient of s^a t^b, s and t measured from
+        the cell's middle in cell widths.
+        """
+        cells = self._cells()
+        assert cells is not None
+        (hx, nx), (hy, ny) = cells
+        dx = _taylor_basis(self.knots_x, self.degree_x, self.x_min, hx, nx)
+        dy = _taylor_basis(self.knots_y, self.degree_y, self.y_min, hy, ny)
+        (ka, nbx), (kb, nby) = dx.shape[1:], dy.shape[1:]
+        left = dx.reshape(nx * ka, nbx) @ self.coeffs
+        t = (left @ dy.reshape(ny * kb, nby).T).reshape(nx, ka, ny, kb)
+        return t.transpose(0, 2, 1, 3).reshape(nx, ny, ka * kb)
+
+    def _local_sx(self, x: Any, y: Any) -> Any:
+        """s(x, y) for SX scalars as its cell's polynomial (module docstring, "SX form")."""
+        cells = self._cells()
+        assert cells is not None
+        (hx, nx), (hy, ny) = cells
+        ky = self.degree_y
+        table, first = _table_of(self)
+        jx, s = _cell_coordinate(ca.fmin(ca.fmax(x, self.x_min), self.x_max), self.x_min, hx, nx)
+        jy, t = _cell_coordinate(ca.fmin(ca.fmax(y, self.y_min), self.y_max), self.y_min, hy, ny)
+        c = _lookup(table, (jx, jy))
+        rows = [_horner([c[first + a * (ky + 1) + b] for b in range(ky + 1)], t)
+                for a in range(self.degree_x + 1)]
+        return _horner(rows, s)
+
+    @cached_property
+    def _casadi_local(self) -> ca.Function:
+        x, y = ca.SX.sym("x"), ca.SX.sym("y")
+        with local_forms():
+            return ca.Function("bspline2d", [x, y], [self._local_sx(x, y)])
+
     def __call__(self, x: Any, y: Any) -> Any:
         """Evaluate s(x, y) at the clamped arguments.
 
@@ -407,6 +702,8 @@ class BSpline2D:
             ``s(clip(x, x_min, x_max), clip(y, y_min, y_max))``.
         """
         if xp.is_symbolic(x, y):
+            if _local_active() and self._cells() is not None:
+                return _call_local(self, self._local_sx, x, y)
             return _call_symbolic(self._casadi_function, x, y)
         xb, yb = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         points = np.stack(

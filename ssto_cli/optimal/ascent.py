@@ -31,7 +31,9 @@ Formulation choices (also in docs/models.md):
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -42,6 +44,7 @@ from ssto_cli import ocp
 from ssto_cli.model import orbit
 from ssto_cli.model.case import Case
 from ssto_cli.model.dynamics import AscentModel
+from ssto_cli.numerics.spline import local_forms
 from ssto_cli.results.figures import ConstraintArc, active_flags, constraint_arcs
 
 __all__ = [
@@ -50,7 +53,9 @@ __all__ = [
     "active_flags",
     "build_ascent",
     "constraint_arcs",
+    "guess_with_climb",
     "initial_guess",
+    "q_boundary_march",
     "trajectory_arrays",
 ]
 
@@ -102,6 +107,21 @@ class AscentProblem:
     case: Case
 
 
+def _spline_sx(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``fn`` with the model's splines in their SX form (``numerics.spline.local_forms``).
+
+    The point functions' derivatives, most of IPOPT's time, then have no ``bspline`` call
+    nodes to differentiate, only one table look-up per table and point.
+    """
+
+    @functools.wraps(fn)
+    def wrapped(*args: Any) -> Any:
+        with local_forms():
+            return fn(*args)
+
+    return wrapped
+
+
 def _constraint_functions(model: AscentModel, mode: int):
     """Path-constraint quantities as functions of (x, u) in the ascent's state order."""
     re = model.earth_radius
@@ -111,15 +131,18 @@ def _constraint_functions(model: AscentModel, mode: int):
         alpha, eta_ab, eta_r = u[0], u[1], u[2]
         return v, gam, re + h, m, alpha, eta_ab, eta_r
 
+    @_spline_sx
     def q(x, u):
         v, _, r, *_ = unpack(x, u)
         return model.flight_condition(v, r).dynamic_pressure
 
+    @_spline_sx
     def loads(x, u):
         v, _, r, m, alpha, eta_ab, eta_r = unpack(x, u)
         f = model.forces(v, r, alpha, eta_ab, eta_r, mode)
         return model.load_factors(f.thrust, f.lift, f.drag, alpha, m)
 
+    @_spline_sx
     def heating(x, u):
         v, _, r, *_ = unpack(x, u)
         return model.heating_rate(v, r)
@@ -178,6 +201,7 @@ def build_ascent(case: Case, model: AscentModel) -> AscentProblem:
     for k in modes:
         unpack, q, loads, heating = _constraint_functions(model, k)
 
+        @_spline_sx
         def dynamics(x, u, k=k, unpack=unpack):
             v, gam, r, m, alpha, eta_ab, eta_r = unpack(x, u)
             rates = model.rates(v, gam, r, m, alpha, eta_ab, eta_r, k)
@@ -284,6 +308,19 @@ def initial_guess(
     preferred mode changes. The terminal climb to the edge is a straight line in altitude
     and speed at ``climb_deg`` (default :data:`CLIMB_GUESS_DEG`), the rocket on or off.
     """
+    return guess_with_climb(ap, *q_boundary_march(ap, samples), climb_deg=climb_deg,
+                            rocket=rocket)
+
+
+March = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""(t, V, gamma, h, m, alpha, mode) samples of an air-breathing ascent."""
+
+
+def q_boundary_march(ap: AscentProblem, samples: int = 120) -> March:
+    """The air-breathing part of :func:`initial_guess`: (t, V, gamma, h, m, alpha, mode).
+
+    The same for every terminal climb, so that the guesses of a multi-start march once.
+    """
     case, model = ap.case, ap.model
     ic, tg = case.initial, case.target
     q_ride = min(case.constraints.dynamic_pressure.limit, max(ic.dynamic_pressure, 1.0))
@@ -319,8 +356,7 @@ def initial_guess(
     t_arr, h_arr, m_arr = np.array(t), np.array(hs), np.array(m)
     dh = np.gradient(h_arr, t_arr)
     gam = np.arcsin(np.clip(dh / speeds, -0.5, 0.5))
-    return guess_with_climb(ap, t_arr, speeds, gam, h_arr, m_arr, np.asarray(alphas),
-                            np.asarray(modes), climb_deg=climb_deg, rocket=rocket)
+    return t_arr, speeds, gam, h_arr, m_arr, np.asarray(alphas), np.asarray(modes)
 
 
 def guess_with_climb(

@@ -611,7 +611,7 @@ class TabulatedEngine:
         isp_floor_smoothing: float = 50.0,
         operability: tuple[float, float] | None = None,
     ) -> None:
-        from ssto_cli.numerics.spline import BSpline2D
+        from ssto_cli.numerics.spline import BSpline2D, share_cells
 
         self.modes: tuple[str, ...] = tuple(modes)
         self.mach = np.asarray(mach, float)
@@ -655,6 +655,8 @@ class TabulatedEngine:
         self._isp = [
             BSpline2D.interpolate(self.mach, self.altitude, s, degree=degree) for s in isp
         ]
+        for ct_mode, isp_mode in zip(self._ct, self._isp, strict=True):
+            share_cells(ct_mode, isp_mode)  # one cell look-up per mode in the CasADi forms
 
     # --- construction ---------------------------------------------------------------------
     @classmethod
