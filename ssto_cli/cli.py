@@ -434,7 +434,8 @@ def optimize(
     warm_start: Annotated[Path | None, typer.Option(
         "--warm-start", metavar="RESULT.h5",
         help="Start from the trajectory of this optimize result (a solved neighbour case) "
-             "instead of the automatic starts.")] = None,
+             "instead of the automatic starts; on its final mesh if it is a result of this "
+             "same case.")] = None,
 ) -> None:
     """Solve the full-order minimum-fuel ascent (paper Eqs. 1-7) by direct collocation.
 
@@ -476,18 +477,22 @@ def optimize(
         )
 
     c = loaded.case
-    guesses = None
+    guesses = meshes = None
     if warm_start is not None:
         from ssto_cli.io.results import ResultFileError, read_result
-        from ssto_cli.optimal.optimize import warm_start_guesses
+        from ssto_cli.optimal.optimize import warm_start_guesses, warm_start_meshes
 
         try:
             start = read_result(warm_start)
             if start.kind != "optimize":
                 fail(f"{warm_start}: --warm-start: a {start.kind} result; expected the result "
                      "of ssto optimize")
-            guesses = warm_start_guesses({k: s.values for k, s in start.arrays.items()},
-                                         len(c.vehicle.engine.modes))
+            arrays = {k: s.values for k, s in start.arrays.items()}
+            guesses = warm_start_guesses(arrays, len(c.vehicle.engine.modes))
+            digest = str(getattr(loaded, "digest", ""))
+            if digest and start.case is not None and start.case.digest == digest:
+                # the same case: start on the mesh its solve ended on
+                meshes = warm_start_meshes(arrays, len(c.vehicle.engine.modes))
         except ResultFileError as exc:
             fail(f"--warm-start: {exc}")
         except ValueError as exc:
@@ -496,7 +501,7 @@ def optimize(
     info(f"optimize {case}: {len(c.vehicle.engine.modes)} phases, "
          f"{c.numerics.mesh_nodes} nodes, tolerance {c.numerics.tolerance:g}", quiet=quiet)
     result = optimize_result(c, record=CaseRecord.from_loaded(loaded), guesses=guesses,
-                             warm_start=str(warm_start or ""), progress=progress)
+                             meshes=meshes, warm_start=str(warm_start or ""), progress=progress)
     _finish_run(result, out, loaded, plot_dir, c.name,
                 f"Full-order optimum: {c.name}", quiet)
 

@@ -111,6 +111,35 @@ def test_ascent_transcriptions_agree_on_the_quick_case(quick_result):
     assert fuel_tz == pytest.approx(hs.summary["fuel_to_mach21_kg"].value, rel=5e-3)
 
 
+def test_warm_start_on_the_same_case_begins_on_its_converged_mesh(quick_result, tmp_path):
+    """--warm-start from a result of the same case starts on the mesh that solve ended on."""
+    from ssto_cli.optimal.optimize import warm_start_meshes
+
+    res, out, _ = quick_result
+    assert res.exit_code == 0, res.output
+    cold = read_result(out)
+    arrays = {k: s_.values for k, s_ in cold.arrays.items()}
+    n_phases = len(load_case(QUICK).case.vehicle.engine.modes)
+    meshes = warm_start_meshes(arrays, n_phases)
+    assert meshes is not None
+    assert sum(m.size for m in meshes) == cold.summary["mesh_nodes"].value
+    assert all(m[0] == 0.0 and m[-1] == 1.0 and np.all(np.diff(m) > 0) for m in meshes)
+    moved = dict(arrays, time=arrays["time"] + 1e-3 * np.arange(arrays["time"].size) ** 1.5)
+    assert warm_start_meshes(moved, n_phases) is None  # not a trajectory sampled on its nodes
+    warm_out = tmp_path / "warm.h5"
+    run = runner.invoke(app, ["optimize", str(QUICK), "--warm-start", str(out), "--out",
+                              str(warm_out), "-q"])
+    assert run.exit_code == 0, run.output
+    warm = read_result(warm_out)
+    # the first pass on the cold run's last mesh (refined further only where the cold run
+    # stopped short of the between-node tolerance), from its trajectory: few iterations
+    history = warm.groups["mesh_history"]
+    assert history["nodes"].values[0] == cold.summary["mesh_nodes"].value
+    assert history["iterations"].values[0] < 0.5 * cold.summary["ipopt_iterations"].value
+    assert warm.summary["fuel_to_mach21_kg"].value == pytest.approx(
+        cold.summary["fuel_to_mach21_kg"].value, rel=1e-3)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("name", "sequence"),

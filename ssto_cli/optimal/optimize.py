@@ -34,6 +34,7 @@ __all__ = [
     "initial_meshes",
     "run_optimize",
     "warm_start_guesses",
+    "warm_start_meshes",
     "verification_tolerances",
 ]
 
@@ -125,10 +126,11 @@ def _diagnose_propellant(case: Case, meshes: list, options: ocp.SolverOptions) -
     model = AscentModel(free.vehicle, standard_atmosphere())
     ap = ascent.build_ascent(free, model)
     best = None
+    march = ascent.q_boundary_march(ap)
     for climb, rocket in ascent.TERMINAL_GUESSES:
         trial = ocp.solve(
             ap.problem,
-            ascent.initial_guess(ap, climb_deg=climb, rocket=rocket),
+            ascent.guess_with_climb(ap, *march, climb_deg=climb, rocket=rocket),
             transcription=free.numerics.transcription,
             meshes=meshes,
             max_refinements=0,
@@ -161,9 +163,10 @@ def _starting_guesses(case: Case, model: AscentModel, ap: ascent.AscentProblem):
     climb) is the best start on two of the paper's three cases; on the third a terminal-climb
     guess is. It is skipped if the march does not reach the final Mach number.
     """
+    march = ascent.q_boundary_march(ap)
     for climb, rocket in ascent.TERMINAL_GUESSES:
         label = f"climb {climb:g} deg" + (", rocket" if rocket else "")
-        yield label, ascent.initial_guess(ap, climb_deg=climb, rocket=rocket)
+        yield label, ascent.guess_with_climb(ap, *march, climb_deg=climb, rocket=rocket)
     from ssto_cli.reduced.reduce import reduced_trajectory
 
     rt = reduced_trajectory(case, model, order=1, steps=REDUCED_START_STEPS)
@@ -230,10 +233,37 @@ def warm_start_guesses(arrays: dict[str, np.ndarray], n_phases: int) -> list[ocp
     return guesses
 
 
+def warm_start_meshes(arrays: dict[str, np.ndarray], n_phases: int) -> list[np.ndarray] | None:
+    """The meshes a trajectory was solved on, from its samples; None when they cannot be read.
+
+    :func:`ssto_cli.optimal.ascent.trajectory_arrays` samples each segment at its start and
+    middle (and the phase's last node), so every other sample of a phase is a node. With
+    these meshes a warm start on the same case begins where the converged solve ended.
+    """
+    try:
+        guesses = warm_start_guesses(arrays, n_phases)
+    except ValueError:
+        return None
+    meshes = []
+    for g in guesses:
+        t = np.asarray(g.t, float)
+        if t.size < 3 or t.size % 2 == 0 or t[-1] <= 0.0:
+            return None
+        nodes, mids = t[::2], t[1::2]
+        if not np.allclose(mids, 0.5 * (nodes[:-1] + nodes[1:]), rtol=0.0,
+                           atol=1e-9 * t[-1]) or np.any(np.diff(nodes) <= 0.0):
+            return None
+        tau = (nodes - nodes[0]) / (nodes[-1] - nodes[0])
+        tau[0], tau[-1] = 0.0, 1.0
+        meshes.append(tau)
+    return meshes
+
+
 def run_optimize(
     case: Case,
     *,
     guesses: list[ocp.PhaseGuess] | None = None,
+    meshes: list[np.ndarray] | None = None,
     warm: ocp.Solution | None = None,
     progress: Callable[[dict[str, float]], None] | None = None,
     print_level: int = 0,
@@ -246,6 +276,9 @@ def run_optimize(
         The case (vehicle, initial state, limits, target, numerics).
     guesses
         Initial guess per phase; default: :func:`ssto_cli.optimal.ascent.initial_guess`.
+    meshes
+        First meshes (normalized node times per phase), e.g. :func:`warm_start_meshes`;
+        default :func:`initial_meshes`.
     warm
         A solution of the same problem on the first mesh, to warm-start IPOPT from.
     progress
@@ -265,7 +298,10 @@ def run_optimize(
     model = AscentModel(case.vehicle, standard_atmosphere())
     check_initial_state(case, model)
     ap = ascent.build_ascent(case, model)
-    meshes = warm.meshes if warm is not None else initial_meshes(case, len(ap.problem.phases))
+    if warm is not None:
+        meshes = warm.meshes
+    elif meshes is None:
+        meshes = initial_meshes(case, len(ap.problem.phases))
     options = ocp.SolverOptions(
         max_iterations=case.numerics.max_iterations, print_level=print_level
     )

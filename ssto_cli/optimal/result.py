@@ -33,6 +33,7 @@ def optimize_result(
     *,
     record: CaseRecord | None = None,
     guesses: list[ocp.PhaseGuess] | None = None,
+    meshes: list[np.ndarray] | None = None,
     warm_start: str = "",
     progress: Callable[[dict[str, float]], None] | None = None,
 ) -> Result:
@@ -47,6 +48,9 @@ def optimize_result(
         result.
     guesses
         Initial guess per phase (a warm start); default: the automatic starts.
+    meshes
+        First meshes of the solve (a warm start on the mesh it was solved on); default the
+        case's first meshes.
     warm_start
         The file ``guesses`` came from, recorded in the summary.
     progress
@@ -60,7 +64,7 @@ def optimize_result(
     """
     clock = Stopwatch()
     try:
-        outcome = run_optimize(case, guesses=guesses, progress=progress)
+        outcome = run_optimize(case, guesses=guesses, meshes=meshes, progress=progress)
     except InfeasibleCase as exc:
         return Result("optimize", False, str(exc), {}, {}, record, clock.provenance(),
                       status="Infeasible_Initial_State")
