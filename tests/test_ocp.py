@@ -184,6 +184,25 @@ def test_warm_start_on_the_same_mesh_takes_fewer_iterations():
     assert warm.final_time == pytest.approx(cold.final_time, rel=1e-8)
 
 
+def test_starts_on_one_mesh_share_the_nlp_and_stay_independent():
+    """A multi-start builds the NLP once; each start's solve is its own (not the last one's)."""
+    problem = _brachistochrone()
+
+    def guess(t1, vf):
+        return ocp.PhaseGuess(np.array([0.0, t1]), np.array([[0, 10], [0, -5], [0, vf]], float),
+                              np.full((1, 2), 1.5))
+
+    first = ocp.solve(problem, [guess(2.0, 9.9)], segments=20, max_refinements=0)
+    second = ocp.solve(problem, [guess(4.0, 3.0)], segments=20, max_refinements=0)
+    again = ocp.solve(problem, [guess(2.0, 9.9)], segments=20, max_refinements=0)
+    assert second.build_time < 0.2 * first.build_time  # the NLP and its solver reused
+    assert second.iterations != first.iterations  # from its own guess
+    assert again.iterations == first.iterations and np.array_equal(again.z, first.z)
+    assert second.final_time == pytest.approx(first.final_time, rel=1e-8)
+    other = ocp.solve(problem, [guess(2.0, 9.9)], segments=21, max_refinements=0)
+    assert other.build_time > 0.2 * first.build_time  # another mesh, another NLP
+
+
 def _shuttle():
     import shuttle
 

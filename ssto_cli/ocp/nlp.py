@@ -260,6 +260,8 @@ class TranscribedProblem:
             if m[0] != 0.0 or m[-1] != 1.0 or np.any(np.diff(m) <= 0):
                 raise ValueError("a mesh must increase strictly from 0 to 1")
         self.map_threads = map_threads
+        self.solvers: dict[str, tuple[Any, ...]] = {}
+        """IPOPT solvers built on this NLP, by their options (:func:`solve_nlp`)."""
         self.functions = [ph.functions() for ph in problem.phases]
         self._evaluate: Any = None
         self.z: Any = None
@@ -577,17 +579,25 @@ def solve_nlp(
     if _STOP.is_set():
         raise SolveInterrupted("stop requested before the IPOPT solve")
     start = _time.perf_counter()
-    stop = _StopCallback(int(tp.nlp["x"].numel()), int(tp.nlp["g"].numel()))
-    casadi_opts = {**options.casadi(), "ipopt": ipopt, "iteration_callback": stop}
-    hess = None
-    if options.hessian == "assembled":
-        from ssto_cli.ocp.hessian import assembled_hessian
+    key = repr((sorted(options.casadi().items()), sorted(ipopt.items()), options.hessian))
+    built = tp.solvers.get(key)
+    if built is None:
+        stop = _StopCallback(int(tp.nlp["x"].numel()), int(tp.nlp["g"].numel()))
+        casadi_opts = {**options.casadi(), "ipopt": ipopt, "iteration_callback": stop}
+        hess = None
+        if options.hessian == "assembled":
+            from ssto_cli.ocp.hessian import assembled_hessian
 
-        hess = assembled_hessian(tp)  # kept referenced for the solve's duration
-        if hess is not None:
-            casadi_opts["hess_lag"] = hess
-    solver = ca.nlpsol("ocp", "ipopt", tp.nlp, casadi_opts)
-    build = tp.build_time + _time.perf_counter() - start
+            hess = assembled_hessian(tp)
+            if hess is not None:
+                casadi_opts["hess_lag"] = hess
+        # the callbacks are kept referenced with the solver, for its lifetime
+        built = (ca.nlpsol("ocp", "ipopt", tp.nlp, casadi_opts), stop, hess)
+        tp.solvers[key] = built
+        build = tp.build_time + _time.perf_counter() - start
+    else:
+        build = _time.perf_counter() - start  # the same NLP and options: built already
+    solver = built[0]
     start = _time.perf_counter()
     res = solver(x0=z0, lbx=tp.lbz, ubx=tp.ubz, lbg=tp.lbg, ubg=tp.ubg, **kwargs)
     wall = _time.perf_counter() - start

@@ -6,7 +6,13 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from ssto_cli.ocp.nlp import PhaseGuess, SolverOptions, solve_nlp, transcribe
+from ssto_cli.ocp.nlp import (
+    PhaseGuess,
+    SolverOptions,
+    TranscribedProblem,
+    solve_nlp,
+    transcribe,
+)
 from ssto_cli.ocp.problem import Problem
 from ssto_cli.ocp.solution import Solution
 from ssto_cli.ocp.spikes import SPIKE_THRESHOLD, control_spikes, spike_segments, without_spikes
@@ -149,7 +155,7 @@ def solve(
     current = list(guesses)
     sol: Solution | None = None
     for it in range(max_refinements + 1):
-        tp = transcribe(problem, tr, meshes, options.map_threads)
+        tp = _transcription(problem, tr, meshes, options.map_threads)
         if it == 0 and warm is not None and warm.z is not None \
                 and _same_meshes(warm.meshes, meshes):
             sol = solve_nlp(tp, warm.z, options, warm.lam_g, warm.lam_x)
@@ -232,6 +238,27 @@ def solve(
         )
     sol.success = sol.ipopt_success and (sol.mesh_converged or max_refinements == 0)
     return sol
+
+
+_LAST: list[tuple[Problem, type, list[np.ndarray], int, TranscribedProblem]] = []
+
+
+def _transcription(
+    problem: Problem, tr: Transcription, meshes: list[np.ndarray], threads: int
+) -> TranscribedProblem:
+    """The problem transcribed on ``meshes``; the last one again if nothing differs.
+
+    A multi-start solves one NLP from several guesses: the transcription and its IPOPT solver
+    (kept by :func:`solve_nlp` on the transcribed problem, per set of options) are then built
+    once. The solves themselves are independent.
+    """
+    for p, kind, m, n, tp in _LAST:
+        if p is problem and kind is type(tr) and n == threads and len(m) == len(meshes) \
+                and all(np.array_equal(a, b) for a, b in zip(m, meshes, strict=True)):
+            return tp
+    tp = transcribe(problem, tr, meshes, threads)
+    _LAST[:] = [(problem, type(tr), [np.array(x) for x in meshes], threads, tp)]
+    return tp
 
 
 def _same_meshes(a: Sequence[np.ndarray], b: Sequence[np.ndarray]) -> bool:
