@@ -5,10 +5,12 @@ Usage: python benchmarks/optimize_versions_bench.py OLD_TREE [--case paper-qaQ] 
 OLD_TREE is an unpacked earlier version of the repository (``git archive REV | tar -x -C
 DIR``), run with the same Python through PYTHONPATH. For each tree, alternately, --repeat
 times: the whole process ``ssto optimize configs/CASE.yaml`` (cold: interpreter start, imports,
-the multi-start, refinement, verification, the result file), and in one process a cold
-``run_optimize`` followed by the warm one on its converged mesh (IPOPT warm-started with the
-cold optimum's primal and dual values; the figure docs/benchmarks.md calls warm). Prints
-medians, the fuel to M 21 of each tree, and the load average before and after.
+the multi-start, refinement, verification, the result file); the whole process ``ssto optimize
+configs/CASE.yaml --warm-start COLD.h5`` started from that cold result (``--warm-start``); and
+in one process a cold ``run_optimize`` followed by the warm one on its converged mesh (IPOPT
+warm-started with the cold optimum's primal and dual values; the figure docs/benchmarks.md
+calls warm). Prints each run, the medians, the ratios (this / earlier, and warm-start / cold
+within each tree), the fuel to M 21 of each run, and the load average before and after.
 """
 
 import argparse
@@ -45,17 +47,20 @@ def _env(tree: Path) -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": str(tree)}
 
 
-def cold(tree: Path, case: str, out: Path) -> tuple[float, float]:
-    t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-c", "from ssto_cli.cli import app; app()", "optimize",
-                    str(tree / "configs" / f"{case}.yaml"), "--out", str(out), "-q"],
-                   env=_env(tree), check=False, cwd=tree)
-    wall = time.perf_counter() - t0
+def _fuel(tree: Path, out: Path) -> float:
     js = subprocess.run([sys.executable, "-c", "from ssto_cli.cli import app; app()", "show",
                          str(out), "--json"], env=_env(tree), capture_output=True, text=True,
                         cwd=tree).stdout
-    out.unlink()
-    return wall, json.loads(js)["fuel_to_mach21_kg"]
+    return json.loads(js)["fuel_to_mach21_kg"]
+
+
+def cold(tree: Path, case: str, out: Path, *extra: str) -> tuple[float, float]:
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "from ssto_cli.cli import app; app()", "optimize",
+                    str(tree / "configs" / f"{case}.yaml"), "--out", str(out), "-q", *extra],
+                   env=_env(tree), check=False, cwd=tree)
+    wall = time.perf_counter() - t0
+    return wall, _fuel(tree, out)
 
 
 def warm(tree: Path, case: str) -> float:
@@ -71,23 +76,39 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     trees = {"earlier": args.old.resolve(), "this": NEW}
-    rows: dict[str, dict[str, list[float]]] = {k: {"cold": [], "warm": [], "fuel": []}
-                                               for k in trees}
+    keys = ("cold", "warm_start", "warm", "fuel", "fuel_warm_start")
+    rows: dict[str, dict[str, list[float]]] = {k: {c: [] for c in keys} for k in trees}
     print(_load(), flush=True)
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
             for name, tree in trees.items():
-                wall, fuel = cold(tree, args.case, Path(tmp) / f"{name}{i}.h5")
-                rows[name]["cold"].append(wall)
-                rows[name]["fuel"].append(fuel)
-                rows[name]["warm"].append(warm(tree, args.case))
-                print(f"{name}: cold {wall:.1f} s, warm {rows[name]['warm'][-1]:.2f} s, "
-                      f"fuel {fuel:.4f} kg; {_load()}", flush=True)
-    print(f"| tree | cold, whole process (s) | warm (s) | fuel to M {21} (kg) |")
-    print("|---|---|---|---|")
-    for name, r in rows.items():
-        print(f"| {name} | {statistics.median(r['cold']):.1f} | {statistics.median(r['warm']):.2f}"
-              f" | {r['fuel'][0]:.4f} |")
+                r = rows[name]
+                out = Path(tmp) / f"{name}{i}.h5"
+                wall, fuel = cold(tree, args.case, out)
+                r["cold"].append(wall)
+                r["fuel"].append(fuel)
+                wall_ws, fuel_ws = cold(tree, args.case, Path(tmp) / f"{name}{i}-ws.h5",
+                                        "--warm-start", str(out))
+                r["warm_start"].append(wall_ws)
+                r["fuel_warm_start"].append(fuel_ws)
+                r["warm"].append(warm(tree, args.case))
+                print(f"{name}: cold {wall:.2f} s, --warm-start {wall_ws:.2f} s, warm "
+                      f"{r['warm'][-1]:.2f} s, fuel {fuel:.4f} kg (warm-start {fuel_ws:.4f}); "
+                      f"{_load()}", flush=True)
+    med = {name: {k: statistics.median(v) for k, v in r.items()} for name, r in rows.items()}
+    print(f"\nmedians of {args.repeat}, case {args.case}")
+    print("| tree | cold, whole process (s) | --warm-start, whole process (s) | warm-start / "
+          "cold | warm in process (s) | fuel to M 21 (kg) | fuel, --warm-start (kg) |")
+    print("|---|---|---|---|---|---|---|")
+    for name, m in med.items():
+        print(f"| {name} | {m['cold']:.2f} | {m['warm_start']:.2f} | "
+              f"{m['warm_start'] / m['cold']:.3f} | {m['warm']:.2f} | {rows[name]['fuel'][0]:.4f} "
+              f"| {rows[name]['fuel_warm_start'][0]:.4f} |")
+    a, b = med["earlier"], med["this"]
+    print(f"this / earlier: cold {b['cold'] / a['cold']:.3f}, --warm-start "
+          f"{b['warm_start'] / a['warm_start']:.3f}, warm {b['warm'] / a['warm']:.3f}; fuel "
+          f"difference {(rows['this']['fuel'][0] / rows['earlier']['fuel'][0] - 1):.2e} "
+          "relative")
     print(_load())
 
 
