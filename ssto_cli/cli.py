@@ -744,7 +744,7 @@ def compare(
     """
     if as_json and as_csv:
         fail("--json and --csv: give one of them")
-    from ssto_cli.batch.compare import compare_rows, rows_csv
+    from ssto_cli.batch.compare import compare_rows, row_units, rows_csv
     from ssto_cli.io.results import ResultFileError, read_result
     from ssto_cli.report.batch_tables import comparison_table
 
@@ -775,7 +775,7 @@ def compare(
         from ssto_cli.io.results import _json_value
 
         doc: dict[str, object] = {"rows": [{k: _json_value(v) for k, v in r.items()}
-                                           for r in rows]}
+                                           for r in rows], "units": row_units()}
         if figures:
             doc["figures"] = figures
         typer.echo(json.dumps(doc, allow_nan=False))

@@ -172,7 +172,13 @@ def test_cli_json_is_one_object_with_rows(tmp_path):
     res = runner.invoke(app, ["compare", str(a), str(b), "--json"])
     assert res.exit_code == 0, res.output
     doc = json.loads(res.stdout)
-    assert list(doc) == ["rows"]
+    assert list(doc) == ["rows", "units"]
+    # the unit of every number is beside it: an overshoot is a fraction, never a percent
+    assert doc["units"]["heating_overshoot"] == "1" and doc["units"]["max_heating"] == "W/m**2"
+    assert doc["units"]["fuel_difference_pct"] == "%"
+    numeric = {k for r in doc["rows"] for k, v in r.items()
+               if isinstance(v, float | int) and not isinstance(v, bool)}
+    assert numeric <= set(doc["units"]), numeric - set(doc["units"])
     assert [r["kind"] for r in doc["rows"]] == ["optimize", "reduce"]
     assert doc["rows"][1]["fuel_difference_pct"] == pytest.approx(-1.0)
     assert doc["rows"][1]["mass_in_orbit_kg"] is None
@@ -183,7 +189,9 @@ def test_cli_csv_and_table(tmp_path):
     res = runner.invoke(app, ["compare", str(a), str(b), "--csv"])
     assert res.exit_code == 0
     rows = list(csv.DictReader(io.StringIO(res.stdout)))
-    assert len(rows) == 2 and float(rows[1]["fuel_difference_pct"]) == pytest.approx(-1.0)
+    assert len(rows) == 2 and float(rows[1]["fuel_difference_pct [%]"]) == pytest.approx(-1.0)
+    assert float(rows[1]["dynamic_pressure_overshoot [1]"]) < 0.05  # a fraction, not percent
+    assert rows[1]["kind"] == "reduce" and "file" in rows[1]
     table = runner.invoke(app, ["compare", str(a), str(b)])
     assert table.exit_code == 0
     assert "fuel difference (%)" in table.stdout and "-1.00" in table.stdout

@@ -275,3 +275,16 @@ def test_a_current_file_keeps_an_array_named_velocity(tmp_path):
     original.arrays["velocity"] = Series(np.ones(original.arrays["time"].values.size), "m/s")
     back = read_result(write_result(tmp_path / "new.h5", original))
     assert "velocity" in back.arrays and "speed" not in back.arrays
+
+
+def test_show_json_gives_the_units_of_every_figure_beside_it():
+    out = summary_json(synthetic_result())
+    units = out["units"]
+    assert units["max_overshoot"] == {"dynamic_pressure": "1", "heating": "1"}
+    assert out["max_overshoot"]["dynamic_pressure"] == pytest.approx(0.0077)  # a fraction
+    assert units["fuel_to_mach21_kg"] == "kg" and units["wall_time_s"] == "s"
+    for key, value in out.items():
+        if isinstance(value, float) and key not in ("format_version",):
+            assert key in units, key
+        if isinstance(value, dict) and key in units and key not in ("case", "inputs", "units"):
+            assert set(value) == set(units[key]), key

@@ -334,14 +334,35 @@ def row_keys() -> list[str]:
     return [*keys, "on_band"]
 
 
+def row_units() -> dict[str, str]:
+    """The units of each numeric row key.
+
+    ``"1"`` is a dimensionless ratio (an overshoot: a fraction of its limit); ``"%"`` only in
+    the keys that say ``_pct``.
+    """
+    units = {"final_mach": "1", "fuel_to_mach21_kg": "kg", "fuel_to_mach21_lbf": "lbf",
+             "fuel_difference_pct": "%", "mass_in_orbit_kg": "kg",
+             "mass_in_orbit_difference_pct": "%", "apogee_error_m": "m",
+             "time_to_mach21_s": "s"}
+    for name, unit, _ in CONSTRAINTS:
+        units |= {f"max_{name}": unit, f"{name}_limit": unit, f"{name}_overshoot": "1",
+                  f"{name}_time_on_s": "s"}
+    return units | {"on_band": "1"}
+
+
 def rows_csv(rows: Sequence[Mapping[str, Any]]) -> str:
-    """The rows as CSV text (header of :func:`row_keys`; empty cells where not defined)."""
+    """The rows as CSV text; empty cells where not defined.
+
+    The header is :func:`row_keys`, each numeric key with its units (``heating_overshoot
+    [1]``, ``fuel_to_mach21_kg [kg]``).
+    """
     import csv
     import io
 
+    units = row_units()
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=row_keys(), lineterminator="\n")
-    writer.writeheader()
+    writer.writerow({k: f"{k} [{units[k]}]" if k in units else k for k in row_keys()})
     for row in rows:
         writer.writerow({k: "" if row.get(k) is None else row.get(k) for k in row_keys()})
     return buffer.getvalue()

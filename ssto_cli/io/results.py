@@ -70,6 +70,7 @@ __all__ = [
     "ipopt_version",
     "read_result",
     "summary_json",
+    "summary_units",
     "trajectory_key_figures",
     "write_result",
 ]
@@ -446,7 +447,8 @@ def summary_json(result: Result, path: Path | str | None = None) -> dict[str, An
     ``path``), ``wall_time_s``, ``format_version``; ``file`` when ``path`` is given; with a
     trajectory, ``fuel_to_mach21_kg``, ``max_dynamic_pressure_pa``, ``max_heating_w_m2``,
     ``max_axial_load_g``, ``max_normal_load_g``; then every other summary figure (a group of
-    figures becomes an object). Non-finite numbers become ``null``.
+    figures becomes an object); last ``units``, the units of each figure under its key
+    (:func:`summary_units`). Non-finite numbers become ``null``.
     """
     out: dict[str, Any] = {
         "kind": result.kind,
@@ -481,7 +483,23 @@ def summary_json(result: Result, path: Path | str | None = None) -> dict[str, An
             out[key] = _json_value(value.value)
         else:
             out[key] = {k: _json_value(s.value) for k, s in value.items()}
+    out["units"] = summary_units(result)
     return out
+
+
+def summary_units(result: Result) -> dict[str, Any]:
+    """The ``units`` of ``show --json``: each figure's units under its key.
+
+    A group's units are an object (``"max_overshoot": {"heating": "1", ...}``).
+
+    ``"1"`` is a dimensionless ratio: an overshoot is a fraction of its limit (0.02 for 2 %),
+    never a percent; ``""`` marks text and truth values.
+    """
+    units: dict[str, Any] = {"wall_time_s": "s"}
+    for key, value in result.summary.items():
+        units[key] = (value.units if isinstance(value, Scalar)
+                      else {k: s.units for k, s in value.items()})
+    return units
 
 
 def case_inputs(result: Result) -> dict[str, Any] | None:
