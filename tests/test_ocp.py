@@ -197,6 +197,25 @@ def test_a_refined_mesh_is_graded():
     assert new[-1] == 1.0 and len(new) > 10
 
 
+def test_the_pass_whose_limits_hold_best_is_kept(monkeypatch):
+    # a control corner on a limit can move between passes: when the last pass overshoots a
+    # limit between its points more than an earlier one within the mesh tolerance, the
+    # earlier one is returned, and the message says so
+    from ssto_cli.ocp import refine
+
+    script = iter([2e-3, 2e-2])
+    monkeypatch.setattr(
+        refine, "segment_path_violations", lambda ps: np.full(len(ps.t) - 1, next(script))
+    )
+    problem = ocp.Problem((_double_integrator(),), objective=lambda e: 0)
+    sol = ocp.solve(problem, [_line_guess([0, 0], [1, 0])], segments=10, tolerance=1e-7,
+                    path_tolerance=1e-3, max_refinements=1)
+    assert [h["max_path_violation"] for h in sol.history] == [2e-3, 2e-2]
+    assert len(sol.meshes[0]) == 11, "the first pass's mesh"
+    assert "pass 0 of 1 kept" in sol.message
+    assert sol.stats["max_path_violation_between_nodes"] == 2e-3
+
+
 def test_warm_start_on_the_same_mesh_takes_fewer_iterations():
     problem = _brachistochrone()
     guess = ocp.PhaseGuess(

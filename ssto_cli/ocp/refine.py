@@ -172,11 +172,14 @@ def solve(
     Returns
     -------
     Solution
-        The last solve; ``history`` lists each pass. Two flags: ``ipopt_success`` (IPOPT
-        converged on the last mesh) and ``mesh_converged`` (the last mesh's error under
-        ``tolerance``, no control spike left). ``success`` is ``ipopt_success`` and, when
-        refinement was allowed (``max_refinements`` > 0), ``mesh_converged``: a fixed-mesh
-        solve (``max_refinements=0``) succeeds when IPOPT converges, its mesh verdict being
+        The last solve, or, when the last pass is not converged, the pass within the mesh
+        tolerance (no spike) with the least path violation between points, if its violation
+        is smaller than the last's (the message says so); ``history`` lists each pass. Two
+        flags: ``ipopt_success`` (IPOPT converged on the returned pass's mesh) and
+        ``mesh_converged`` (that mesh's error under ``tolerance``, no control spike left).
+        ``success`` is ``ipopt_success`` and, when refinement was allowed
+        (``max_refinements`` > 0), ``mesh_converged``: a fixed-mesh solve
+        (``max_refinements=0``) succeeds when IPOPT converges, its mesh verdict being
         reported by the second flag and in the message.
 
     Examples
@@ -213,6 +216,7 @@ def solve(
     total_iter, total_wall, total_build = 0, 0.0, 0.0
     current = list(guesses)
     sol: Solution | None = None
+    kept: tuple[float, int, Solution] | None = None
     for it in range(max_refinements + 1):
         tp = _transcription(problem, tr, meshes, options.map_threads)
         if it == 0 and warm is not None and warm.z is not None \
@@ -249,6 +253,9 @@ def solve(
         converged = (
             max_err <= tolerance and max_path <= path_tolerance and not sol.control_spikes
         )
+        if sol.success and max_err <= tolerance and not sol.control_spikes \
+                and (kept is None or max_path < kept[0]):
+            kept = (max_path, it, sol)
         if not sol.success or converged or it == max_refinements:
             break
         errors = [
@@ -268,13 +275,27 @@ def solve(
         ]
         meshes = new
     assert sol is not None
+    chosen = len(history) - 1
+    if sol.success and kept is not None and kept[1] != chosen and (
+        kept[0] < history[-1]["max_path_violation"]
+        or history[-1]["max_error"] > tolerance or sol.control_spikes
+    ):
+        # the corner of a control on a limit can move from pass to pass: keep the pass within
+        # the mesh tolerance whose limits hold best between the nodes, not merely the last
+        _, chosen, sol = kept
+        sol.message += (
+            f"; pass {chosen} of {len(history) - 1} kept (of the passes within the mesh "
+            f"tolerance, the least limit overshoot between nodes, "
+            f"{100 * kept[0]:.3g} % against {100 * history[-1]['max_path_violation']:.3g} % "
+            "on the last)"
+        )
     sol.history = history
     sol.iterations = total_iter
     sol.wall_time = sol.solve_time = total_wall
     sol.build_time = total_build
-    final_err = history[-1]["max_error"]
+    final_err = history[chosen]["max_error"]
     sol.stats["max_mesh_error"] = final_err
-    sol.stats["max_path_violation_between_nodes"] = history[-1]["max_path_violation"]
+    sol.stats["max_path_violation_between_nodes"] = history[chosen]["max_path_violation"]
     sol.mesh_converged = final_err <= tolerance and not sol.control_spikes
     if sol.control_spikes:
         n = len(sol.control_spikes)
