@@ -87,7 +87,7 @@ from pydantic import (
 )
 
 from ssto_cli.batch.lock import sweep_lock
-from ssto_cli.io.cases import CaseError, parse_case_text, read_yaml_mapping
+from ssto_cli.io.cases import CaseError, parse_case_text, read_yaml_file
 from ssto_cli.io.digest import canonical_digest, case_digest, vehicle_digest
 from ssto_cli.io.outputs import remove_stale_temporaries, temporary_path
 from ssto_cli.io.schema import short_repr, validation_problems
@@ -244,10 +244,11 @@ def _schema_problem(dotted: str) -> str | None:
 
 
 def _get(data: dict[str, Any], dotted: str) -> Any:
+    """The value at ``dotted`` in ``data``; None where it is not set."""
     node: Any = data
     for part in dotted.split("."):
         if not isinstance(node, dict) or part not in node:
-            raise KeyError(dotted)
+            return None
         node = node[part]
     return node
 
@@ -324,6 +325,19 @@ def _unit_of(start: Any) -> str:
     return m.group(2) if m else ""
 
 
+def _number(value: Any, start: Any) -> float:
+    """``value`` in the unit of ``start``, finite (``ValueError`` saying why not)."""
+    unit = _unit_of(start)
+    try:
+        number = magnitude_in(value, unit) if unit else float(value)
+    except (UnitError, ValueError) as exc:
+        raise ValueError(f"{exc}; expected the dimension of from ({short_repr(start)})"
+                         if unit else "expected a bare number, as from is") from None
+    if not math.isfinite(number):
+        raise ValueError(f"expected a finite value; got {short_repr(value)}")
+    return number
+
+
 class SweepRange(BaseModel):
     """A range of values of a swept field (see the module doc).
 
@@ -341,18 +355,8 @@ class SweepRange(BaseModel):
     @field_validator("start", "to", "step")
     @classmethod
     def _finite(cls, value: Any, info: ValidationInfo) -> Any:
-        start = value if info.field_name == "start" else info.data.get("start")
-        if start is None:  # from is missing or bad, and reported
-            return value
-        unit = _unit_of(start)
-        try:
-            number = magnitude_in(value, unit) if unit else float(value)
-        except (UnitError, ValueError) as exc:
-            raise ValueError(f"{exc}; expected the dimension of from ({short_repr(start)})"
-                             if unit else "expected a bare number, as from is") from None
-        if not math.isfinite(number) or (info.field_name == "step" and number == 0.0):
-            raise ValueError(f"expected a finite value (a step other than 0); got "
-                             f"{short_repr(value)}")
+        if "start" in info.data or info.field_name == "start":  # else from is reported
+            _number(value, info.data.get("start", value))
         return value
 
     @model_validator(mode="after")
@@ -361,25 +365,21 @@ class SweepRange(BaseModel):
             raise ValueError("a range needs from, to and one of steps (the number of values) or "
                              "step; such as {from: '1500 lbf/ft**2', to: '2500 lbf/ft**2', "
                              "steps: 3}")
-        lo, hi, step = self._magnitudes()
-        if self.step is not None and not 0 <= (hi - lo) / step < _MAX_CASES:
+        lo, hi = _number(self.start, self.start), _number(self.to, self.start)
+        step = _number(self.step, self.start) if self.step is not None else 1.0
+        if step == 0.0 or not 0 <= (hi - lo) / step < _MAX_CASES:
             raise ValueError(f"step: expected a step of the sign of to - from giving at most "
                              f"{_MAX_CASES} values; got {short_repr(self.step)}")
         return self
 
-    def _magnitudes(self) -> tuple[float, float, float]:
-        unit = _unit_of(self.start)
-        lo, hi, step = ((magnitude_in(v, unit) if unit else float(v)) if v is not None
-                        else math.nan for v in (self.start, self.to, self.step))
-        return lo, hi, step
-
     def values(self) -> list[Any]:
         """The values, written in the unit of ``from`` (whole numbers if all ends are)."""
-        lo, hi, step = self._magnitudes()
+        lo, hi = _number(self.start, self.start), _number(self.to, self.start)
         if self.steps is not None:
             n = self.steps
             values = [lo] if n == 1 else [lo + (hi - lo) * k / (n - 1) for k in range(n)]
         else:
+            step = _number(self.step, self.start)
             values = [lo + k * step for k in range(int((hi - lo) / step * (1 + 1e-12)) + 1)]
         if unit := _unit_of(self.start):
             return [f"{v:.12g} {unit}" for v in values]
@@ -394,22 +394,29 @@ def _not_empty(values: list[Any]) -> list[Any]:
     return values
 
 
-def _parameter_kind(value: Any) -> str | None:
-    if isinstance(value, dict):
-        return "sweep-range"
-    return "sweep-list" if isinstance(value, list) else None
+def _case_field(dotted: str) -> str:
+    if why := _schema_problem(dotted):
+        raise ValueError(why)
+    return dotted
 
 
-Parameter = Annotated[
+_Field = Annotated[str, AfterValidator(_case_field)]
+_Parameter = Annotated[
     Annotated[list[Any], AfterValidator(_not_empty), Tag("sweep-list")]
     | Annotated[SweepRange, Tag("sweep-range")],
-    Discriminator(_parameter_kind, custom_error_type="sweep_parameter",
+    Discriminator(lambda v: "sweep-range" if isinstance(v, dict) else
+                  "sweep-list" if isinstance(v, list) else None,
+                  custom_error_type="sweep_parameter",
                   custom_error_message="expected a list of values or a range {from, to, steps}"),
 ]
 
 
 class SweepFile(BaseModel):
-    """A sweep file (YAML): a base case, the command to run and the swept fields."""
+    """A sweep file (YAML): a base case, the command to run and the swept fields.
+
+    Each swept or tied path must name a field of a case file; ``combine: zip`` takes lists of
+    one length, ``product`` at most 10,000 cases (counted before any is made).
+    """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
@@ -419,9 +426,28 @@ class SweepFile(BaseModel):
     command: Literal["optimize", "reduce", "guide"]
     options: list[StrictStr | StrictInt | StrictFloat] = []
     combine: Literal["product", "zip"] = "product"
-    parameters: dict[str, Parameter] = Field(min_length=1)
-    tie: dict[str, str] | None = None
+    parameters: dict[_Field, _Parameter] = Field(min_length=1)
+    tie: dict[_Field, _Field] = {}
     continuation: StrictBool = True
+
+    @field_validator("parameters")
+    @classmethod
+    def _cases(cls, parameters: dict[str, Any], info: ValidationInfo) -> dict[str, list[Any]]:
+        values = {k: v.values() if isinstance(v, SweepRange) else v for k, v in parameters.items()}
+        lengths = [len(v) for v in values.values()]
+        if info.data.get("combine") == "zip" and len(set(lengths)) > 1:
+            raise ValueError("combine: zip needs lists of one length; got " + ", ".join(
+                f"{n}: {len(v)}" for n, v in values.items()))
+        if info.data.get("combine") == "product" and math.prod(lengths) > _MAX_CASES:
+            raise ValueError(f"{math.prod(lengths)} cases; expected at most {_MAX_CASES}")
+        return values
+
+    def grid(self) -> list[tuple[int, ...]]:
+        """Each case's index into every parameter's values (snake order for a product)."""
+        lengths = [len(v) for v in self.parameters.values()]  # type: ignore[arg-type]
+        if self.combine == "zip":
+            return [(i,) * len(lengths) for i in range(lengths[0])]
+        return _snake(lengths)
 
 
 def expand_range(spec: dict[str, Any], where: str, path: Path) -> list[Any]:
@@ -436,19 +462,6 @@ def expand_range(spec: dict[str, Any], where: str, path: Path) -> list[Any]:
         return SweepRange.model_validate(spec).values()
     except ValidationError as exc:
         raise CaseError(path, validation_problems(exc, SweepRange, prefix=where)) from None
-
-
-def _grid(names: list[str], lengths: list[int], combine: str, path: Path) -> list[tuple[int, ...]]:
-    """The cases' grid indices, counted before any is made."""
-    if combine == "zip":
-        if len(set(lengths)) > 1:
-            raise _problem(path, "parameters", "combine: zip needs lists of one length; got "
-                           + ", ".join(f"{n}: {k}" for n, k in zip(names, lengths, strict=True)))
-        return [(i,) * len(names) for i in range(lengths[0])]
-    if math.prod(lengths) > _MAX_CASES:
-        raise _problem(path, "parameters", f"{math.prod(lengths)} cases; expected at most "
-                       f"{_MAX_CASES}")
-    return _snake(lengths)
 
 
 def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) -> Sweep:
@@ -467,64 +480,42 @@ def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) ->
         does not validate.
     """
     path = Path(path)
-    if not path.is_file():
-        raise _problem(path, "", "no such file; expected a sweep file (YAML)")
+    data, _, _ = read_yaml_file(path, "a sweep file")
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise _problem(path, "", f"cannot be read ({exc})") from None
-    try:
-        spec = SweepFile.model_validate(read_yaml_mapping(text, path))
+        spec = SweepFile.model_validate(data)
     except ValidationError as exc:
         raise CaseError(path, validation_problems(exc, SweepFile)) from None
-    name, options, ties = spec.name or path.stem, [str(o) for o in spec.options], spec.tie or {}
+    name, options, ties = spec.name or path.stem, [str(o) for o in spec.options], spec.tie
     base = (path.parent / spec.base).resolve()
     if not base.is_file():
         raise _problem(path, "base", f"the base case {base} does not exist; expected a case file "
                        "relative to the sweep file's directory")
     _command_options(spec.command, options, path, check_options)
-    base_text = base.read_text(encoding="utf-8")
-    base_data = read_yaml_mapping(base_text, base)
+    base_data, base_text, _ = read_yaml_file(base, "a case file")
     parse_case_text(base_text, base)  # the base case itself must be good
-    for dotted in spec.parameters:
-        why = _schema_problem(dotted)
-        if why:
-            raise _problem(path, f"parameters.{dotted}", why)
     for target, source in ties.items():
-        where = f"tie.{target}"
-        for dotted in (target, source):
-            why = _schema_problem(dotted)
-            if why:
-                raise _problem(path, where, f"{dotted}: {why}")
-        if target in spec.parameters:
-            raise _problem(path, where, "the field is also swept; expected either a parameter or "
-                           "a tie")
-        if source in ties:
-            raise _problem(path, where, f"its source {source} is itself tied; expected a "
-                           "parameter or a field of the base case")
-        if source not in spec.parameters:
-            try:
-                _get(base_data, source)
-            except KeyError:
-                raise _problem(path, where, f"its source {source} is neither swept nor set in "
-                               f"the base case {base.name}") from None
-    parameters = {k: v.values() if isinstance(v, SweepRange) else list(v)
-                  for k, v in spec.parameters.items()}
+        why = ("the field is also swept; expected either a parameter or a tie"
+               if target in spec.parameters else
+               f"its source {source} is itself tied; expected a parameter or a field of the "
+               "base case" if source in ties else
+               f"its source {source} is neither swept nor set in the base case {base.name}"
+               if source not in spec.parameters and _get(base_data, source) is None else "")
+        if why:
+            raise _problem(path, f"tie.{target}", why)
+    parameters: dict[str, list[Any]] = dict(spec.parameters)  # type: ignore[arg-type]
     names = list(parameters)
-    grid = _grid(names, [len(parameters[n]) for n in names], spec.combine, path)
 
     cases: list[SweepCase] = []
     seen: dict[str, int] = {}
     taken: set[str] = set()
-    for index, idx in enumerate(grid):
+    for index, idx in enumerate(spec.grid()):
         case_data = copy.deepcopy(base_data)
         chosen = {n: parameters[n][i] for n, i in zip(names, idx, strict=True)}
         for n, v in chosen.items():
             _set(case_data, n, v)
         for target, source in ties.items():
-            value = _get(case_data, str(source))
-            _set(case_data, str(target), value)
-            chosen[str(target)] = value
+            chosen[target] = _get(case_data, source)
+            _set(case_data, target, chosen[target])
         vehicle = case_data.get("vehicle")
         if isinstance(vehicle, dict) and isinstance(vehicle.get("file"), str):
             vehicle["file"] = str((base.parent / vehicle["file"]).resolve())

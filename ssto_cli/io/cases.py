@@ -29,6 +29,7 @@ __all__ = [
     "LoadedCase",
     "load_case",
     "parse_case_text",
+    "read_yaml_file",
     "read_yaml_mapping",
 ]
 
@@ -131,12 +132,12 @@ _UniqueKeyLoader.add_constructor(
 )
 
 
-def _read_text(path: Path) -> tuple[str, str]:
+def _read_text(path: Path, what: str = "a case file") -> tuple[str, str]:
     """Return the text and SHA-256 of ``path``, or raise :class:`CaseError`."""
     if not path.exists():
-        raise CaseError(path, [("", "no such file; expected a case file (YAML)")])
+        raise CaseError(path, [("", f"no such file; expected {what} (YAML)")])
     if path.is_dir():
-        raise CaseError(path, [("", "is a directory; expected a case file (YAML)")])
+        raise CaseError(path, [("", f"is a directory; expected {what} (YAML)")])
     try:
         raw = path.read_bytes()
     except OSError as exc:
@@ -145,9 +146,25 @@ def _read_text(path: Path) -> tuple[str, str]:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise CaseError(
-            path, [("", f"is not UTF-8 text (byte {exc.start}); expected a YAML case file")]
+            path, [("", f"is not UTF-8 text (byte {exc.start}); expected {what} (YAML)")]
         ) from None
     return text, hashlib.sha256(raw).hexdigest()
+
+
+def read_yaml_file(path: Path | str, what: str = "a case file") -> tuple[dict[str, Any], str, str]:
+    """Read a YAML file of this tool (a case or sweep file): mapping, text and SHA-256.
+
+    The one reader of both, with the same guards (:func:`read_yaml_mapping`: size, aliases,
+    repeated keys, a mapping at the top).
+
+    Raises
+    ------
+    CaseError
+        Naming the file: missing, a directory, unreadable, not UTF-8, or not such YAML.
+    """
+    path = Path(path)
+    text, sha256 = _read_text(path, what)
+    return read_yaml_mapping(text, path), text, sha256
 
 
 def _yaml_message(exc: yaml.MarkedYAMLError) -> str:

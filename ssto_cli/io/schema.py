@@ -109,7 +109,7 @@ class CaseFieldError(ValueError):
         super().__init__("; ".join(f"{f}: {m}" for f, m in self.problems))
 
 
-_TAGS = frozenset({"vehicle-file", "vehicle-inline", "sweep-list", "sweep-range"})
+_TAGS = frozenset({"vehicle-file", "vehicle-inline", "sweep-list", "sweep-range", "[key]"})
 """Tags of tagged unions (left out of dotted field names)."""
 
 _MESSAGES: dict[str, str] = {
