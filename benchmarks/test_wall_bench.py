@@ -1,0 +1,66 @@
+"""Wall time of the default test run: serially against pytest-xdist workers, interleaved.
+
+Usage: python benchmarks/test_wall_bench.py [--repeat 2] [--workers 2] [--tree DIR]
+
+Runs the default suite (``pytest -q``, the slow cases deselected as in ``make test``) with
+``-p no:xdist`` (serial, as ``make test`` ran before), with ``-n WORKERS`` (tests dealt out
+one by one, so a module's fixtures are built on each worker) and with ``-n WORKERS --dist
+loadscope`` (a module's tests on one worker, as ``make test`` runs them now), alternating,
+--repeat times each, and prints the median wall time of each with the load average before
+and after. ``--tree`` runs the tests of another checkout of the project
+(put first on PYTHONPATH, so that its code, not the installed one, is what runs; the case
+subprocesses inherit it): a copy taken with ``git archive`` keeps the figures independent of
+edits made meanwhile.
+"""
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def run(tree: Path, extra: list[str]) -> tuple[float, str]:
+    env = dict(os.environ, PYTHONPATH=f"{tree}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
+    t0 = time.perf_counter()
+    res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                          *extra], cwd=tree, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    last = (res.stdout.strip().splitlines() or ["(no output)"])[-1]
+    return wall, f"exit {res.returncode}: {last}"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--workers", default="2")
+    ap.add_argument("--tree", type=Path, default=ROOT)
+    args = ap.parse_args()
+    configs = {"serial (-p no:xdist)": ["-p", "no:xdist"],
+               f"-n {args.workers}": ["-n", args.workers],
+               f"-n {args.workers} --dist loadscope": ["-n", args.workers, "--dist",
+                                                       "loadscope"]}
+    walls: dict[str, list[float]] = {k: [] for k in configs}
+    print(f"load average before: {load()}", flush=True)
+    for k in range(args.repeat):
+        for name, extra in configs.items():
+            wall, outcome = run(args.tree.resolve(), extra)
+            walls[name].append(wall)
+            print(f"run {k + 1} {name}: {wall:.1f} s ({outcome}); load {load()}", flush=True)
+    print(f"load average after: {load()}")
+    base = statistics.median(walls["serial (-p no:xdist)"])
+    for name, w in walls.items():
+        m = statistics.median(w)
+        print(f"{name:28s} median {m:6.1f} s over {len(w)} runs  ({base / m:.2f}x serial)")
+
+
+if __name__ == "__main__":
+    main()
