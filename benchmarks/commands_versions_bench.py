@@ -8,9 +8,14 @@ two trees, --repeat times, the whole process is timed (interpreter start, import
 the result file):
 
 * ``optimize``: ``ssto optimize configs/paper-qaQ.yaml``, cold (automatic starts);
-* ``reduce0`` and ``reduce1``: ``ssto reduce configs/paper-qaQ.yaml --order 0|1``;
-* ``guide``: ``ssto guide configs/paper-tracker.yaml`` with the slow-trajectory cache off
-  (``SSTO_CACHE_DIR=off``: the slow trajectory is computed in the run);
+* ``reduce0`` and ``reduce1``: ``ssto reduce configs/paper-qaQ.yaml --order 0|1``, with a
+  cache directory that holds the compiled slow control (its ``native`` subdirectory, built
+  by an untimed run first) and nothing else, as on any machine after the first run;
+* ``reduce1-off``: ``--order 1`` with the disk cache off (``SSTO_CACHE_DIR=off``: the slow
+  control in CasADi's virtual machine, nothing compiled);
+* ``guide``: ``ssto guide configs/paper-tracker.yaml``, the slow trajectory computed in the
+  run (its cache entries removed before each run; the compiled slow control kept);
+* ``guide-off``: the same with the disk cache off;
 * ``guide-cached``: the same with a warm cache (this tree only; the earlier tree has none).
 
 Prints each run, then per command the medians, their ratio (this / earlier) and each tree's
@@ -35,9 +40,13 @@ COMMANDS = {
     "optimize": ["optimize", "configs/paper-qaQ.yaml"],
     "reduce0": ["reduce", "configs/paper-qaQ.yaml", "--order", "0"],
     "reduce1": ["reduce", "configs/paper-qaQ.yaml", "--order", "1"],
+    "reduce1-off": ["reduce", "configs/paper-qaQ.yaml", "--order", "1"],
     "guide": ["guide", "configs/paper-tracker.yaml"],
+    "guide-off": ["guide", "configs/paper-tracker.yaml"],
     "guide-cached": ["guide", "configs/paper-tracker.yaml"],
 }
+NATIVE_ONLY = ("reduce0", "reduce1", "guide")
+"""The commands run with a cache directory that holds only the compiled slow control."""
 
 
 def _load() -> str:
@@ -51,8 +60,21 @@ def _ssto(tree: Path, args: list[str], env: dict[str, str]) -> subprocess.Comple
                           capture_output=True, text=True, check=False)
 
 
+def _keep_native_only(cache: Path) -> None:
+    """Remove the cache's slow-trajectory entries, keep its compiled code."""
+    for entry in cache.glob("*"):
+        if entry.is_file():
+            entry.unlink()
+
+
 def run(tree: Path, name: str, out: Path, cache: Path) -> tuple[float, float]:
-    env = {"SSTO_CACHE_DIR": str(cache) if name == "guide-cached" else "off"}
+    env = {"SSTO_CACHE_DIR": "off"}
+    if name == "guide-cached":
+        env = {"SSTO_CACHE_DIR": str(cache)}
+    elif name in NATIVE_ONLY:
+        native = cache.with_name(cache.name + "-native")
+        _keep_native_only(native)
+        env = {"SSTO_CACHE_DIR": str(native)}
     t0 = time.perf_counter()
     _ssto(tree, [*COMMANDS[name], "--out", str(out), "-q"], env)
     wall = time.perf_counter() - t0
@@ -75,6 +97,8 @@ def main() -> None:
         cache = Path(tmp) / "cache"
         if "guide-cached" in args.only:  # fill the cache once, untimed
             run(NEW, "guide-cached", Path(tmp) / "fill.h5", cache)
+        if set(NATIVE_ONLY) & set(args.only):  # compile the slow control once, untimed
+            run(NEW, "reduce0", Path(tmp) / "fill0.h5", cache)
         for name in args.only:
             for i in range(args.repeat):
                 for tree_name, tree in trees.items():

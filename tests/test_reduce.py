@@ -106,6 +106,28 @@ def test_slow_manifold_table_reproduces_the_slow_control(first_order, paper_case
             assert p.lift == pytest.approx(float(paper_model.level_flight_lift(e, m, r)))
 
 
+def test_slow_manifold_table_is_the_pchip_of_the_trajectory(first_order, paper_model):
+    """r_s and gamma_s are the PCHIP interpolants in E (on the reference mass), the throttles
+    those of the sample at or below E."""
+    from scipy.interpolate import PchipInterpolator
+
+    from ssto_cli.reduced.reduce import ReducedTrajectory, SlowManifold
+
+    _, out = first_order
+    a = {k: s.values for k, s in read_result(out).arrays.items()}
+    table = SlowManifold(ReducedTrajectory(a, True, "", 1), paper_model)
+    e = a["energy"]
+    pchip = {k: PchipInterpolator(e, a[k]) for k in ("altitude", "mass", "flight_path_angle")}
+    for x in np.random.default_rng(5).uniform(e[0], e[-1], 200):
+        p = table(float(x), float(pchip["mass"](x)))
+        assert p.altitude == pytest.approx(float(pchip["altitude"](x)), rel=1e-12, abs=1e-6)
+        assert p.flight_path_angle == pytest.approx(float(pchip["flight_path_angle"](x)),
+                                                    rel=1e-12, abs=1e-15)
+        j = int(np.searchsorted(e, x, side="right")) - 1
+        assert (p.eta_ab, p.eta_r, p.mode) == (a["throttle_airbreather"][j],
+                                               a["throttle_rocket"][j], a["mode"][j])
+
+
 def test_first_order_gamma_does_not_depend_on_the_difference_step(paper_case, paper_model):
     """The finite-difference steps of Eq. (23a) are in the flat part of the error curve."""
     import ssto_cli.reduced.reduce as red

@@ -14,12 +14,66 @@ with CasADi symbols), so the simulated vehicle is the optimized one.
 
 from __future__ import annotations
 
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import tempfile
 from collections.abc import Sequence
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-__all__ = ["Compiled", "Vectorized"]
+__all__ = ["Compiled", "Vectorized", "native"]
+
+NATIVE_FLAGS = ("-O2", "-shared", "-fPIC")
+"""The C compiler's flags for :func:`native` (no fast-math: the arithmetic stays IEEE)."""
+
+
+def native(function: ca.Function, directory: Path | None) -> ca.Function:
+    """The function as machine code: CasADi's C source, compiled once into ``directory``.
+
+    CasADi generates the function's C source (``CodeGenerator``, about 10 ms); the C
+    compiler (``$CC``, else ``cc``) compiles it with :data:`NATIVE_FLAGS` to a shared library
+    in ``directory`` named by the SHA-256 of the source, the compiler and the flags, written
+    under a temporary name and renamed into place (a concurrent process sees a whole library
+    or none); later processes load it (``casadi.external``) in about a millisecond. The
+    values are CasADi's virtual machine's: the same operations in the same order, in C.
+
+    Returns ``function`` itself (evaluated by CasADi's virtual machine) when ``directory``
+    is None, or when there is no C compiler or the compilation or loading fails.
+    """
+    if directory is None:
+        return function
+    compiler = os.environ.get("CC") or "cc"
+    if shutil.which(compiler) is None:
+        return function
+    name = function.name()
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+            gen.add(function)
+            gen.generate(tmp + os.sep)
+            source = Path(tmp, f"{name}.c")
+            h = hashlib.sha256(source.read_bytes())
+            for part in (compiler, *NATIVE_FLAGS, platform.machine(), ca.__version__):
+                h.update(b"\0" + part.encode())
+            library = directory / f"{name}-{h.hexdigest()[:32]}.so"
+            if not library.exists():
+                directory.mkdir(parents=True, exist_ok=True)
+                fd, partial = tempfile.mkstemp(dir=directory, suffix=".so.partial")
+                os.close(fd)
+                try:
+                    subprocess.run([compiler, *NATIVE_FLAGS, str(source), "-o", partial, "-lm"],
+                                   check=True, capture_output=True, timeout=120)
+                    os.replace(partial, library)
+                finally:
+                    Path(partial).unlink(missing_ok=True)
+        return ca.external(name, str(library))
+    except (OSError, subprocess.SubprocessError, RuntimeError):
+        return function
 
 
 class Compiled:
@@ -89,14 +143,18 @@ class Vectorized:
 
     @classmethod
     def from_expressions(cls, name: str, inputs: Sequence[ca.SX], outputs: Sequence[ca.SX],
-                         shared: Sequence[int] = ()) -> Vectorized:
+                         shared: Sequence[int] = (), native_directory: Path | None = None
+                         ) -> Vectorized:
         """Build from SX symbols and expressions, common subexpressions eliminated.
 
         ``casadi.cse`` merges the repeated subexpressions (an expression graph with unrolled
         iterations recomputes each iteration's terms that do not depend on the iterate: a
         third fewer instructions for the slow control's Eq. 21); the values are the same.
+        With ``native_directory`` the function is compiled to machine code there
+        (:func:`native`).
         """
-        return cls(ca.Function(name, list(inputs), [ca.cse(o) for o in outputs]), shared)
+        fn = ca.Function(name, list(inputs), [ca.cse(o) for o in outputs])
+        return cls(native(fn, native_directory), shared)
 
     def __call__(self, *args: float | np.ndarray) -> np.ndarray:
         """Outputs at the broadcast points: an array (rows of the outputs, *points' shape)."""

@@ -21,7 +21,9 @@ entry leave one complete copy.
 
 Where: ``$SSTO_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/ssto-cli/slow`` (by default
 ``~/.cache/ssto-cli/slow``). ``SSTO_CACHE_DIR=off`` switches the cache off. Entries are small
-(about 40 kB); deleting the directory is always safe.
+(about 40 kB); deleting the directory is always safe. Its ``native`` subdirectory holds the
+slow control's Eq. (21) compiled to machine code (:func:`ssto_cli.numerics.compiled.native`),
+built by the first process that needs it.
 """
 
 from __future__ import annotations
@@ -46,7 +48,8 @@ from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.reduced.reduce import ReducedTrajectory, reduced_trajectory
 from ssto_cli.results.record import package_digest
 
-__all__ = ["CACHE_ENV", "cache_directory", "cached_reduced_trajectory", "trajectory_digest"]
+__all__ = ["CACHE_ENV", "cache_directory", "cached_reduced_trajectory", "native_directory",
+           "trajectory_digest"]
 
 CACHE_ENV = "SSTO_CACHE_DIR"
 """Environment variable naming the cache directory; ``off`` switches the cache off."""
@@ -63,6 +66,15 @@ def cache_directory() -> Path | None:
         return None if value.strip().lower() in ("off", "0", "no", "false", "") else Path(value)
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "ssto-cli" / "slow"
+
+
+def native_directory() -> Path | None:
+    """Where the slow control's compiled Eq. (21) is kept: ``native`` in the cache directory.
+
+    None when the cache is off (the slow control then runs in CasADi's virtual machine).
+    """
+    directory = cache_directory()
+    return None if directory is None else directory / "native"
 
 
 @lru_cache(maxsize=1)

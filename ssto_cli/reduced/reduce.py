@@ -13,6 +13,7 @@ tests); r_s = r_o and L_s = L_o (the paper shows r_1 = L_1 = 0).
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -287,24 +288,28 @@ class SlowManifold:
         self.eta_ab, self.eta_r = a["throttle_airbreather"], a["throttle_rocket"]
         self.mode, self.active = a["mode"], a["active_constraint"]
         self._names = {v: k for k, v in ACTIVE_CODES.items()}
+        # the same numbers as Python floats, read once: a guidance cycle indexes them
+        # directly (numpy's scalar indexing costs more than the arithmetic)
+        self._knots = [float(x) for x in self.energy]
+        self._rows = [tuple(float(c[i, k]) for c in self._coef.values() for i in range(4))
+                      for k in range(len(self._knots) - 1)]
+        self._settings = [
+            (float(self.eta_ab[j]), float(self.eta_r[j]), int(self.mode[j]),
+             self._names.get(float(self.active[j]), "")) for j in range(len(self._knots))]
 
     def __call__(self, energy: float, mass: float) -> SlowPoint:
         """The slow control at (E, m)."""
-        e = self.energy
-        k = int(np.clip(np.searchsorted(e, energy) - 1, 0, len(e) - 2))
-        x = min(max(energy - e[k], 0.0), e[k + 1] - e[k])
-        coef = self._coef
-
-        def cubic(name: str) -> float:
-            c = coef[name]
-            return float(((c[0, k] * x + c[1, k]) * x + c[2, k]) * x + c[3, k])
-
-        h = cubic("altitude") + cubic("sensitivity") * (mass - cubic("mass"))
+        e = self._knots
+        k = min(max(bisect.bisect_left(e, energy) - 1, 0), len(e) - 2)
+        width = e[k + 1] - e[k]
+        x = min(max(energy - e[k], 0.0), width)
+        (a0, a1, a2, a3, m0, m1, m2, m3, g0, g1, g2, g3, s0, s1, s2, s3) = self._rows[k]
+        h = (((a0 * x + a1) * x + a2) * x + a3) + (((s0 * x + s1) * x + s2) * x + s3) * (
+            mass - (((m0 * x + m1) * x + m2) * x + m3))
         r = self.model.earth_radius + h
         mu = self.model.mu
         v = math.sqrt(2.0 * (energy + mu / r))
         lift = mass * (mu / r**2 - v**2 / r)  # Eq. (10b), as AscentModel.level_flight_lift
-        j = k if x < e[k + 1] - e[k] else k + 1
-        return SlowPoint(h, cubic("gamma"), v, lift, float(self.eta_ab[j]),
-                         float(self.eta_r[j]), int(self.mode[j]),
-                         self._names.get(float(self.active[j]), ""))
+        eta_ab, eta_r, mode, active = self._settings[k if x < width else k + 1]
+        return SlowPoint(h, ((g0 * x + g1) * x + g2) * x + g3, v, lift, eta_ab, eta_r, mode,
+                         active)

@@ -111,12 +111,35 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     axial, normal = model.load_factors(thrust, lift, drag, alpha, mass)
     reach = ca.fabs(lift + thrust * ca.sin(alpha) - need) <= 1e-3 * ca.fabs(need) + 1.0
     out = ca.vertcat(j, alpha, axial, normal, reach, lift, drag, thrust, mdot)
+    from ssto_cli.reduced.cache import native_directory  # (cache imports this module)
+
     fn = Vectorized.from_expressions(
-        "slow_objective", [mach, q, v, t_max, isp, need, mass, eta_ab, eta_r], [out])
+        "slow_objective", [mach, q, v, t_max, isp, need, mass, eta_ab, eta_r], [out],
+        native_directory=native_directory())
     if len(_COMPILED) >= 8:
         _COMPILED.clear()
     _COMPILED[key] = (model, fn)
     return fn
+
+
+def _deck_values(model: AscentModel, fc: FlightCondition, at: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """T_max_ab and Isp_ab of every engine mode at the points ``at``: arrays (modes, points).
+
+    A :class:`TabulatedEngine` gives them in one evaluation (``deck_values``), on the flight
+    condition's density and speed of sound when it flies in the model's atmosphere; any
+    other engine mode by mode.
+    """
+    engine = model.vehicle.engine
+    mach, h = fc.mach[at], fc.altitude[at]
+    deck_values = getattr(engine, "deck_values", None)
+    if deck_values is None:
+        modes = range(len(engine.modes))
+        return (np.stack([engine.max_thrust(mach, h, k) for k in modes]),
+                np.stack([engine.specific_impulse(mach, h, k) for k in modes]))
+    same_air = getattr(engine, "atmosphere", None) is model.atmosphere
+    air = (fc.density[at], fc.speed_of_sound[at]) if same_air else ()
+    return deck_values(mach, h, *air)
 
 
 class _Points:
@@ -158,10 +181,7 @@ class _Points:
         sel = np.arange(h.size) if every_point else np.flatnonzero(ok)
         if sel.size:
             at = np.resize(sel, -(-sel.size // self.PAD) * self.PAD)
-            engine = model.vehicle.engine
-            air = ((fc.density[at], fc.speed_of_sound[at])
-                   if engine.atmosphere is model.atmosphere else ())
-            t_modes, isp_modes = engine.deck_values(fc.mach[at], fc.altitude[at], *air)
+            t_modes, isp_modes = _deck_values(model, fc, at)
             t_max = np.take_along_axis(t_modes, mode[at][None], 0)[0]
             isp = np.take_along_axis(isp_modes, mode[at][None], 0)[0]
             rows = _compiled_objective(model)(fc.mach[at], fc.dynamic_pressure[at], v[at],
