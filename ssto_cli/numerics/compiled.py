@@ -156,15 +156,26 @@ class Vectorized:
         fn = ca.Function(name, list(inputs), [ca.cse(o) for o in outputs])
         return cls(native(fn, native_directory), shared)
 
-    def __call__(self, *args: float | np.ndarray) -> np.ndarray:
-        """Outputs at the broadcast points: an array (rows of the outputs, *points' shape)."""
-        varying = [np.asarray(a, float) for i, a in enumerate(args) if i not in self.shared]
-        shape = np.broadcast_shapes(*(a.shape for a in varying))
-        n = max(int(np.prod(shape)), 1)
+    def _mapped(self, n: int) -> Compiled:
         fn = self._maps.get(n)
         if fn is None:
             fn = self._maps[n] = Compiled(self.function.map(
                 f"{self.function.name()}_{n}", "serial", n, list(self.shared), []))
+        return fn
+
+    def __call__(self, *args: float | np.ndarray) -> np.ndarray:
+        """Outputs at the broadcast points: an array (rows of the outputs, *points' shape)."""
+        first = args[0]
+        if (not self.shared and isinstance(first, np.ndarray) and first.ndim == 1 and first.size
+                and all(isinstance(a, np.ndarray) and a.shape == first.shape for a in args)):
+            # the points already flat (the slow control's grids): the buffers take them as
+            # they are
+            n = first.size
+            return self._mapped(n).first(*args).reshape((n, -1)).T
+        varying = [np.asarray(a, float) for i, a in enumerate(args) if i not in self.shared]
+        shape = np.broadcast_shapes(*(a.shape for a in varying))
+        n = max(int(np.prod(shape)), 1)
+        fn = self._mapped(n)
         flat = [float(a) if i in self.shared else np.broadcast_to(np.asarray(a, float), shape)
                 .ravel() for i, a in enumerate(args)]
         out = fn.first(*flat)
