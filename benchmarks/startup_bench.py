@@ -81,23 +81,26 @@ def main() -> None:
         trees = {"earlier": args.old.resolve(), "this": NEW}
     print(_load(), flush=True)
     with tempfile.TemporaryDirectory() as tmp:
-        result = Path(tmp) / "reduce.h5"
-        subprocess.run([sys.executable, "-c", "from ssto_cli.cli import app; app()", "reduce",
-                        CASE, "--steps", "10", "--out", str(result), "-q"], cwd=NEW,
-                       env={**os.environ, "PYTHONPATH": str(NEW), "SSTO_CACHE_DIR": "off"},
-                       check=True)
+        commands = {}
+        for tree_name, tree in trees.items():  # a result each tree can read, for show
+            result = Path(tmp) / f"{tree_name}.h5"
+            subprocess.run([sys.executable, "-c", "from ssto_cli.cli import app; app()",
+                            "reduce", CASE, "--steps", "10", "--out", str(result), "-q"],
+                           cwd=tree, check=True,
+                           env={**os.environ, "PYTHONPATH": str(tree), "SSTO_CACHE_DIR": "off"})
+            commands[tree_name] = _commands(result)
         walls: dict[tuple[str, str], list[float]] = {}
-        commands = _commands(result)
-        for name, argv in commands.items():
+        for name in commands["this"]:
             for _ in range(args.repeat):
                 for tree_name, tree in trees.items():
-                    walls.setdefault((name, tree_name), []).append(_time(tree, argv))
+                    walls.setdefault((name, tree_name), []).append(
+                        _time(tree, commands[tree_name][name]))
             print(name, {t: f"{statistics.median(walls[(name, t)]):.3f} s" for t in trees},
                   _load(), flush=True)
     head = " | ".join(f"{t} (s)" for t in trees)
     print(f"| command | {head} |" + (" ratio |" if len(trees) == 2 else ""))
     print("|---|" + "---|" * (len(trees) + (len(trees) == 2)))
-    for name in commands:
+    for name in commands["this"]:
         meds = [statistics.median(walls[(name, t)]) for t in trees]
         row = " | ".join(f"{m:.3f}" for m in meds)
         ratio = f" {meds[1] / meds[0]:.2f} |" if len(meds) == 2 else ""
