@@ -8,12 +8,15 @@ Hermite-Simpson on a uniform mesh without refinement, from the same guess with t
 options: benchmarks/peer/shuttle_layer.py through ``ssto_cli.ocp`` (no verification),
 benchmarks/peer/shuttle_casadi.py with CasADi alone. Each figure is the whole process (Python
 start, imports, build, solve), the median of --repeat runs, the two run alternately; the ratio
-is layer / peer. Both print their optimum, which must agree. The load average is printed
+is layer / peer. Beside the wall times, the CPU time (user + system) of each process, median
+of the same runs: on a loaded machine the wall time is mostly waiting for a core, the CPU
+time much less so. Both print their optimum, which must agree. The load average is printed
 before and after.
 """
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -28,11 +31,17 @@ def _load() -> str:
     return f"load average {la[0]:.2f} {la[1]:.2f} {la[2]:.2f}"
 
 
-def _run(script: str, *args: str) -> tuple[float, str]:
-    t0 = time.perf_counter()
+def _cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _run(script: str, *args: str) -> tuple[float, float, str]:
+    """(wall, CPU, output) of one process."""
+    c0, t0 = _cpu(), time.perf_counter()
     out = subprocess.run([sys.executable, str(HERE / script), *args], check=True,
                          capture_output=True, text=True).stdout.strip()
-    return time.perf_counter() - t0, out
+    return time.perf_counter() - t0, _cpu() - c0, out
 
 
 def main() -> None:
@@ -42,18 +51,22 @@ def main() -> None:
     ap.add_argument("--transcription", default="hermite-simpson")
     args = ap.parse_args()
     print(_load())
-    print("| nodes | layer (s) | CasADi script (s) | ratio | layer optimum (deg, iterations) "
-          "| script optimum |")
-    print("|---|---|---|---|---|---|")
+    print("| nodes | layer (s) | CasADi script (s) | ratio | layer CPU (s) | script CPU (s) "
+          "| CPU ratio | layer optimum (deg, iterations) | script optimum |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for n in args.nodes:
-        lay, peer = [], []
+        lay, peer, lay_cpu, peer_cpu = [], [], [], []
         for _ in range(args.repeat):
-            t, out_l = _run("shuttle_layer.py", str(n), args.transcription)
+            t, c, out_l = _run("shuttle_layer.py", str(n), args.transcription)
             lay.append(t)
-            t, out_p = _run("shuttle_casadi.py", str(n))
+            lay_cpu.append(c)
+            t, c, out_p = _run("shuttle_casadi.py", str(n))
             peer.append(t)
+            peer_cpu.append(c)
         ml, mp = statistics.median(lay), statistics.median(peer)
-        print(f"| {n} | {ml:.2f} | {mp:.2f} | {ml / mp:.2f} | {out_l} | {out_p} |", flush=True)
+        cl, cp = statistics.median(lay_cpu), statistics.median(peer_cpu)
+        print(f"| {n} | {ml:.2f} | {mp:.2f} | {ml / mp:.2f} | {cl:.2f} | {cp:.2f} | "
+              f"{cl / cp:.2f} | {out_l} | {out_p} |", flush=True)
     print(_load())
 
 

@@ -9,13 +9,16 @@ the multi-start, refinement, verification, the result file); the whole process `
 configs/CASE.yaml --warm-start COLD.h5`` started from that cold result (``--warm-start``); and
 in one process a cold ``run_optimize`` followed by the warm one on its converged mesh (IPOPT
 warm-started with the cold optimum's primal and dual values; the figure docs/benchmarks.md
-calls warm). Prints each run, the medians, the ratios (this / earlier, and warm-start / cold
-within each tree), the fuel to M 21 of each run, and the load average before and after.
+calls warm). Prints each run, the medians of the wall and the CPU times (user + system of the
+process; under load the wall time is mostly waiting for a core), the ratios (this / earlier,
+and warm-start / cold within each tree), the fuel to M 21 of each run, and the load average
+before and after.
 """
 
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -54,13 +57,19 @@ def _fuel(tree: Path, out: Path) -> float:
     return json.loads(js)["fuel_to_mach21_kg"]
 
 
-def cold(tree: Path, case: str, out: Path, *extra: str) -> tuple[float, float]:
-    t0 = time.perf_counter()
+def _cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def cold(tree: Path, case: str, out: Path, *extra: str) -> tuple[float, float, float]:
+    """(wall, CPU, fuel to M 21) of one whole ``ssto optimize`` process."""
+    c0, t0 = _cpu(), time.perf_counter()
     subprocess.run([sys.executable, "-c", "from ssto_cli.cli import app; app()", "optimize",
                     str(tree / "configs" / f"{case}.yaml"), "--out", str(out), "-q", *extra],
                    env=_env(tree), check=False, cwd=tree)
-    wall = time.perf_counter() - t0
-    return wall, _fuel(tree, out)
+    wall, cpu = time.perf_counter() - t0, _cpu() - c0
+    return wall, cpu, _fuel(tree, out)
 
 
 def warm(tree: Path, case: str) -> float:
@@ -76,7 +85,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     trees = {"earlier": args.old.resolve(), "this": NEW}
-    keys = ("cold", "warm_start", "warm", "fuel", "fuel_warm_start")
+    keys = ("cold", "warm_start", "warm", "fuel", "fuel_warm_start", "cold_cpu", "warm_start_cpu")
     rows: dict[str, dict[str, list[float]]] = {k: {c: [] for c in keys} for k in trees}
     print(_load(), flush=True)
     with tempfile.TemporaryDirectory() as tmp:
@@ -84,30 +93,35 @@ def main() -> None:
             for name, tree in trees.items():
                 r = rows[name]
                 out = Path(tmp) / f"{name}{i}.h5"
-                wall, fuel = cold(tree, args.case, out)
+                wall, cpu, fuel = cold(tree, args.case, out)
                 r["cold"].append(wall)
+                r["cold_cpu"].append(cpu)
                 r["fuel"].append(fuel)
-                wall_ws, fuel_ws = cold(tree, args.case, Path(tmp) / f"{name}{i}-ws.h5",
-                                        "--warm-start", str(out))
+                wall_ws, cpu_ws, fuel_ws = cold(tree, args.case, Path(tmp) / f"{name}{i}-ws.h5",
+                                                "--warm-start", str(out))
                 r["warm_start"].append(wall_ws)
+                r["warm_start_cpu"].append(cpu_ws)
                 r["fuel_warm_start"].append(fuel_ws)
                 r["warm"].append(warm(tree, args.case))
-                print(f"{name}: cold {wall:.2f} s, --warm-start {wall_ws:.2f} s, warm "
-                      f"{r['warm'][-1]:.2f} s, fuel {fuel:.4f} kg (warm-start {fuel_ws:.4f}); "
-                      f"{_load()}", flush=True)
+                print(f"{name}: cold {wall:.2f} s ({cpu:.2f} s CPU), --warm-start {wall_ws:.2f} s "
+                      f"({cpu_ws:.2f} s CPU), warm {r['warm'][-1]:.2f} s, fuel {fuel:.4f} kg "
+                      f"(warm-start {fuel_ws:.4f}); {_load()}", flush=True)
     med = {name: {k: statistics.median(v) for k, v in r.items()} for name, r in rows.items()}
     print(f"\nmedians of {args.repeat}, case {args.case}")
-    print("| tree | cold, whole process (s) | --warm-start, whole process (s) | warm-start / "
-          "cold | warm in process (s) | fuel to M 21 (kg) | fuel, --warm-start (kg) |")
-    print("|---|---|---|---|---|---|---|")
+    print("| tree | cold, whole process (s) | cold CPU (s) | --warm-start, whole process (s) "
+          "| --warm-start CPU (s) | warm-start / cold | warm in process (s) | fuel to M 21 (kg) "
+          "| fuel, --warm-start (kg) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name, m in med.items():
-        print(f"| {name} | {m['cold']:.2f} | {m['warm_start']:.2f} | "
-              f"{m['warm_start'] / m['cold']:.3f} | {m['warm']:.2f} | {rows[name]['fuel'][0]:.4f} "
-              f"| {rows[name]['fuel_warm_start'][0]:.4f} |")
+        print(f"| {name} | {m['cold']:.2f} | {m['cold_cpu']:.2f} | {m['warm_start']:.2f} | "
+              f"{m['warm_start_cpu']:.2f} | {m['warm_start'] / m['cold']:.3f} | {m['warm']:.2f} "
+              f"| {rows[name]['fuel'][0]:.4f} | {rows[name]['fuel_warm_start'][0]:.4f} |")
     a, b = med["earlier"], med["this"]
-    print(f"this / earlier: cold {b['cold'] / a['cold']:.3f}, --warm-start "
-          f"{b['warm_start'] / a['warm_start']:.3f}, warm {b['warm'] / a['warm']:.3f}; fuel "
-          f"difference {(rows['this']['fuel'][0] / rows['earlier']['fuel'][0] - 1):.2e} "
+    print(f"this / earlier: cold {b['cold'] / a['cold']:.3f} (CPU "
+          f"{b['cold_cpu'] / a['cold_cpu']:.3f}), --warm-start "
+          f"{b['warm_start'] / a['warm_start']:.3f} (CPU "
+          f"{b['warm_start_cpu'] / a['warm_start_cpu']:.3f}), warm {b['warm'] / a['warm']:.3f}; "
+          f"fuel difference {(rows['this']['fuel'][0] / rows['earlier']['fuel'][0] - 1):.2e} "
           "relative")
     print(_load())
 
