@@ -1,0 +1,130 @@
+"""Parts of the slow control and of a guide run: where the time goes.
+
+Usage: python benchmarks/slow_parts_bench.py [--repeat 5] [--guide]
+
+* The compiled Eq. (21) objective of the slow control (``reduced.slow._compiled_objective``)
+  on 496 points of the paper-qaQ ascent's flight envelope, in CasADi's virtual machine and as
+  machine code (``numerics.compiled.native``, compiled into a temporary directory), called
+  alternately through the buffer interface; median per point over ``--repeat`` rounds of 50
+  calls, and the largest difference between the two.
+* With ``--guide``: one ``ssto guide configs/paper-tracker.yaml`` in this process, the slow
+  trajectory computed (a fresh cache directory holding only the compiled slow control), timed
+  by part: the imports and the case, the slow trajectory, the closed-loop flight, the result
+  file.
+
+Prints the load average before and after.
+"""
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def objective(repeat: int) -> None:
+    import numpy as np
+
+    from ssto_cli.io.cases import load_case
+    from ssto_cli.model.atmosphere import standard_atmosphere
+    from ssto_cli.model.dynamics import AscentModel
+    from ssto_cli.numerics.compiled import Compiled, native
+    from ssto_cli.reduced import slow
+
+    case = load_case(ROOT / "configs" / "paper-qaQ.yaml").case
+    model = AscentModel(case.vehicle, standard_atmosphere())
+    os.environ["SSTO_CACHE_DIR"] = "off"  # the function in CasADi's virtual machine
+    slow._COMPILED.clear()
+    vm = slow._compiled_objective(model).function
+    with tempfile.TemporaryDirectory() as tmp:
+        c = native(vm, Path(tmp))
+    if c is vm:
+        print("no C compiler: nothing to compare")
+        return
+    n = 496
+    rng = np.random.default_rng(0)
+    args = [rng.uniform(3, 20, n), rng.uniform(2e4, 9e4, n), rng.uniform(900, 6000, n),
+            rng.uniform(1e5, 8e5, n), rng.uniform(1000, 3000, n), rng.uniform(5e5, 1.2e6, n),
+            np.full(n, 1.2e5), np.ones(n), np.zeros(n)]
+    fns = {"virtual machine": Compiled(vm.map(n)), "machine code": Compiled(c.map(n))}
+    per: dict[str, list[float]] = {k: [] for k in fns}
+    for _ in range(repeat):
+        for name, fn in fns.items():
+            fn.first(*args)
+            t0 = time.perf_counter()
+            for _ in range(50):
+                fn.first(*args)
+            per[name].append((time.perf_counter() - t0) / 50 / n)
+    a, b = (fn.first(*args) for fn in fns.values())
+    for name, t in per.items():
+        print(f"Eq. (21) objective, {name}: {1e6 * statistics.median(t):.2f} us a point")
+    print(f"largest difference: {float(np.max(np.abs(a - b))):.3g}")
+
+
+def guide() -> None:
+    t0 = time.perf_counter()
+    from ssto_cli.cli import app
+    from ssto_cli.guidance import result as guide_result
+    from ssto_cli.guidance import simulate
+    from ssto_cli.io import results
+    from ssto_cli.io.cases import load_case
+
+    load_case(ROOT / "configs" / "paper-tracker.yaml")
+    parts = {"imports and the case": time.perf_counter() - t0}
+
+    def timed(module: object, name: str, label: str) -> None:
+        fn = getattr(module, name)
+
+        def wrapper(*a: object, **k: object) -> object:
+            t = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                parts[label] = parts.get(label, 0.0) + time.perf_counter() - t
+        setattr(module, name, wrapper)
+
+    timed(guide_result, "cached_reduced_trajectory", "the slow trajectory")
+    timed(simulate, "fly", "the closed-loop flight")
+    timed(results, "write_result", "the result file")
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ["SSTO_CACHE_DIR"] = tmp
+        from ssto_cli.model.atmosphere import standard_atmosphere
+        from ssto_cli.model.dynamics import AscentModel
+        from ssto_cli.reduced.slow import _compiled_objective  # compiled before the timing
+
+        case = load_case(ROOT / "configs" / "paper-tracker.yaml").case
+        _compiled_objective(AscentModel(case.vehicle, standard_atmosphere()))
+        sys.argv = ["ssto", "guide", str(ROOT / "configs" / "paper-tracker.yaml"), "--out",
+                    str(Path(tmp) / "guide.h5"), "-q"]
+        t1 = time.perf_counter()
+        try:
+            app()
+        except SystemExit:
+            pass
+        parts["the command, in all"] = time.perf_counter() - t1
+    for label, t in parts.items():
+        print(f"guide, {label}: {t:.2f} s")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--guide", action="store_true")
+    args = ap.parse_args()
+    print(f"load average before: {_load()}", flush=True)
+    if args.guide:
+        guide()
+    objective(args.repeat)
+    print(f"load average after: {_load()}")
+
+
+if __name__ == "__main__":
+    main()
