@@ -8,7 +8,7 @@
 # transfer to the 100 n.mi. orbit; mass in orbit is compared with the optimum's.
 name: paper-tracker-orbit
 description: >
-  The constraint tracker from M 3 on the paper's case (paper Fig. 6) until a predicted climb-out stops gaining mass in orbit, then the climb-out law to the edge of the atmosphere and the transfer to orbit.
+  The constraint tracker from M 3 on the paper's case (paper Fig. 6), with the limit throttle and the binding switch, until a predicted climb-out stops gaining mass in orbit, then the climb-out law to the edge of the atmosphere and the transfer to orbit.
 
 vehicle:
   file: vehicles/winged-cone.yaml     # relative to this file
@@ -43,6 +43,12 @@ guidance:
   heating: {omega_n: 0.103 rad/s, zeta: 0.78}
   axial_load: {omega_n: 0.103 rad/s, zeta: 0.78}
   update_rate: 10 Hz
+  # Both additions to the paper's laws on (docs/models.md, section 9): on this vehicle the
+  # paper's low-gain law goes 5.4 % over q and 8.6 % over the axial limit near the q to 1 g
+  # corner (M 3.6) before any climb-out; with them the whole flight to orbit stays within
+  # 0.8 % of every limit (docs/results.md). paper-tracker.yaml keeps the paper's law.
+  limit_throttle: true                # throttle where lift alone cannot hold a limit
+  binding_switch: true                # a later limit taken once it binds
   climbout:
     start: predicted                  # hand over where the predicted mass in orbit peaks
     flight_path_angles: [0.5 deg, 1 deg, 2 deg, 3 deg, 4 deg, 6 deg]   # candidates, refined

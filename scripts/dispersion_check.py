@@ -6,7 +6,7 @@ For each tracker case the slow manifold is built once on the nominal model; each
 flies a dispersed vehicle (``ssto_cli.model.dispersion``) with the guidance's outputs computed from
 the model at the state, and again with q, Q and the axial load measured on the flown vehicle
 (``guidance.measured_outputs``). Prints a markdown table: fuel to M 21 against the nominal
-optimum of paper-qaQ (60,421 kg, ``ssto optimize configs/paper-qaQ.yaml``), the largest
+optimum of paper-qaQ (59,939 kg, ``ssto optimize configs/paper-qaQ.yaml``), the largest
 overshoot of q, the axial load and Q, and how the flight ended.
 """
 
@@ -28,7 +28,7 @@ from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.reduced.reduce import SlowManifold, reduced_trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
-OPTIMUM_KG = 60421.06  # fuel to M 21 of the paper-qaQ optimum (docs/results.md)
+OPTIMUM_KG = 59939.05  # fuel to M 21 of the paper-qaQ optimum (docs/results.md)
 DISPERSIONS = [
     ("nominal", Dispersion()),
     ("density +5 %", Dispersion(density=1.05)),

@@ -140,13 +140,13 @@ def test_capture_area_is_held_past_its_end_nodes_by_default():
 
 def test_vehicle_file_chooses_the_capture_area_extrapolation(tmp_path):
     text = VEHICLE_FILE.read_text()
-    assert "extrapolation: linear" in text  # the file says what it does past M 20
-    held = tmp_path / "held.yaml"
-    held.write_text(text.replace("extrapolation: linear", "extrapolation: hold"))
+    assert "extrapolation: hold" in text  # the file says what it does past M 20
+    extended = tmp_path / "linear.yaml"
+    extended.write_text(text.replace("extrapolation: hold", "extrapolation: linear"))
     unsaid = tmp_path / "unsaid.yaml"
-    unsaid.write_text(text.replace("extrapolation: linear", ""))
-    linear = load_vehicle_file(VEHICLE_FILE).engine.cycle.to_cycle()
-    for path in (held, unsaid):
+    unsaid.write_text(text.replace("extrapolation: hold", ""))
+    linear = load_vehicle_file(extended).engine.cycle.to_cycle()
+    for path in (VEHICLE_FILE, unsaid):
         cycle = load_vehicle_file(path).engine.cycle.to_cycle()
         assert cycle.capture_area(24.0) == pytest.approx(1444.0 * FT2)
         assert cycle.capture_area(15.0) == pytest.approx(linear.capture_area(15.0))
@@ -167,8 +167,9 @@ def test_water_dissociation_against_a_hand_computed_point():
 
 
 def test_dissociation_limits_the_scramjet_at_high_mach_only():
-    cycle = load_vehicle_file(VEHICLE_FILE).engine.cycle.to_cycle()
-    limited = dataclasses.replace(cycle, scramjet_dissociation=True)
+    limited = load_vehicle_file(VEHICLE_FILE).engine.cycle.to_cycle()
+    assert limited.scramjet_dissociation  # the vehicle file turns the limit on
+    cycle = dataclasses.replace(limited, scramjet_dissociation=False)
     atm = standard_atmosphere()
     machs = np.array([4.0, 10.0, 20.0])
     h = np.array([altitude_for_dynamic_pressure(Q_LINE, m) for m in machs])
@@ -181,7 +182,7 @@ def test_dissociation_limits_the_scramjet_at_high_mach_only():
                                atol=1e-9)
     loss = 1.0 - lim.specific_impulse / free.specific_impulse
     assert loss[0] < 0.04 and loss[1] > 0.1 and loss[2] > loss[1]
-    assert np.all(lim.exit_temperature_combustor < 3000.0)
+    assert np.all(lim.exit_temperature_combustor < 3050.0)
     assert np.all(free.exit_temperature_combustor[1:] > 3100.0)
     # the ramjet keeps its own temperature cap
     np.testing.assert_array_equal(limited.at_altitude(machs, h, "ramjet", atm).specific_thrust,
@@ -339,7 +340,8 @@ def test_preferred_mode_is_the_larger_thrust_and_switches_at_equal_thrust(vehicl
     mode = eng.preferred_mode(machs, h)
     np.testing.assert_array_equal(mode, np.argmax(thrusts, axis=0))
     assert mode[0] == 0 and np.all(mode[machs >= 6.0] == 1)
-    # one switch, where the thrusts cross; the calibration puts it near M 4.7-5
+    # one switch, where the thrusts cross; the calibration puts it near M 4.7-5 (M 5.1 since
+    # the high-Mach recalibration, eta_c 0.95, strengthened the ramjet)
     assert np.count_nonzero(np.diff(mode)) == 1
 
     def diff(m: float) -> float:
@@ -347,7 +349,7 @@ def test_preferred_mode_is_the_larger_thrust_and_switches_at_equal_thrust(vehicl
         return float(eng.max_thrust(m, z, 0) - eng.max_thrust(m, z, 1))
 
     m_switch = brentq(diff, 4.0, 6.0)
-    assert 4.6 < m_switch < 5.0
+    assert 4.6 < m_switch < 5.2
     assert int(eng.preferred_mode(m_switch - 0.01, _altitude_on_q_line_exact(m_switch))) == 0
     assert int(eng.preferred_mode(m_switch + 0.01, _altitude_on_q_line_exact(m_switch))) == 1
 

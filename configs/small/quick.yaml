@@ -39,4 +39,4 @@ numerics:
   mesh_nodes: 20
   tolerance: 1.0e-3
   max_iterations: 500
-  max_refinements: 1
+  max_refinements: 6                   # the rocket arc against the 1 g limit needs six passes on 20 nodes

@@ -2,6 +2,10 @@
 # and a two-mode ramjet/scramjet hydrogen engine from a first-order one-dimensional cycle
 # (Heiser and Pratt 1994, ch. 5). Every number, its source and the calibration rationale:
 # docs/models.md. Units: any pint unit of the right dimension.
+# The high-Mach limits are on: the capture area held past its last node and the scramjet's heat
+# release limited by the dissociation of water, with eta_c recalibrated to 0.95 to keep the
+# paper's fuel to M 21 (docs/models.md, section 4). The vehicle of the earlier results (no
+# limits, eta_c 0.875): winged-cone-unlimited.yaml.
 name: winged-cone
 description: >-
   Winged-cone SSTO aerospace plane, S_ref 6000 ft^2; ramjet/scramjet cycle calibrated so that
@@ -25,7 +29,8 @@ engine:
     compression:
       cp: "1090 J/kg/K"
       gamma: 1.362
-      efficiency: 0.875                     # calibrated (vehicle-model.md starts from 0.8)
+      efficiency: 0.95                      # calibrated (vehicle-model.md starts from 0.8; 0.875
+                                            # without the high-Mach limits)
     combustion:
       cp: "1510 J/kg/K"
       gamma: 1.238
@@ -37,15 +42,15 @@ engine:
     scramjet:
       combustor_entry_mach: 2.0
       combustor_entry_temperature_max: "1500 K"
-      dissociation: none                    # "equilibrium" limits the heat release by the
+      dissociation: equilibrium             # "equilibrium" limits the heat release by the
                                             # dissociation of water (docs/models.md, section 4)
     cap_smoothing: "50 K"                   # width of the smooth min of the temperature caps
     capture_area:                           # A_c(M), log-linear in ln M between nodes
       mach: [3.0, 10.0, 20.0]
       area: ["115 ft**2", "618 ft**2", "1444 ft**2"]
-      extrapolation: linear                 # the end segments' power laws continued beyond
-                                            # M 3 and M 20 (1,800 ft^2 at M 24); "hold" keeps
-                                            # the end areas (docs/models.md, section 4)
+      extrapolation: hold                   # the end areas kept beyond M 3 and M 20; "linear"
+                                            # continues the end segments' power laws (1,800
+                                            # ft^2 at M 24; docs/models.md, section 4)
   table:                                    # grid of the C_T and Isp splines
     mach: [2.5, 26.0]
     mach_step: 0.25

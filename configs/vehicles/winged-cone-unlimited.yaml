@@ -2,10 +2,11 @@
 # and a two-mode ramjet/scramjet hydrogen engine from a first-order one-dimensional cycle
 # (Heiser and Pratt 1994, ch. 5). Every number, its source and the calibration rationale:
 # docs/models.md. Units: any pint unit of the right dimension.
-# This file: winged-cone.yaml with the two high-Mach limits on (capture area held past its last
-# node, scramjet heat release limited by dissociation) and eta_c recalibrated to 0.95; an
-# experiment, not the default: docs/high-mach-recalibration.md says what it gives and why.
-name: winged-cone-high-mach
+# This file: the vehicle of the earlier results, before the high-Mach limits (capture area
+# extrapolated past its last node, no dissociation limit on the scramjet, eta_c 0.875), kept
+# to reproduce them; its scramjet alone carries the vehicle above circular speed
+# (docs/models.md, section 4). The default is winged-cone.yaml.
+name: winged-cone-unlimited
 description: >-
   Winged-cone SSTO aerospace plane, S_ref 6000 ft^2; ramjet/scramjet cycle calibrated so that
   the constraint-boundary ascent from M 3 to M 21 burns about the paper's fuel with the paper's
@@ -28,7 +29,7 @@ engine:
     compression:
       cp: "1090 J/kg/K"
       gamma: 1.362
-      efficiency: 0.95                      # calibrated (vehicle-model.md starts from 0.8)
+      efficiency: 0.875                     # calibrated (vehicle-model.md starts from 0.8)
     combustion:
       cp: "1510 J/kg/K"
       gamma: 1.238
@@ -40,13 +41,13 @@ engine:
     scramjet:
       combustor_entry_mach: 2.0
       combustor_entry_temperature_max: "1500 K"
-      dissociation: equilibrium             # "equilibrium" limits the heat release by the
+      dissociation: none                    # "equilibrium" limits the heat release by the
                                             # dissociation of water (docs/models.md, section 4)
     cap_smoothing: "50 K"                   # width of the smooth min of the temperature caps
     capture_area:                           # A_c(M), log-linear in ln M between nodes
       mach: [3.0, 10.0, 20.0]
       area: ["115 ft**2", "618 ft**2", "1444 ft**2"]
-      extrapolation: hold                   # the end segments' power laws continued beyond
+      extrapolation: linear                 # the end segments' power laws continued beyond
                                             # M 3 and M 20 (1,800 ft^2 at M 24); "hold" keeps
                                             # the end areas (docs/models.md, section 4)
   table:                                    # grid of the C_T and Isp splines
