@@ -305,3 +305,15 @@ def test_the_table_says_why_a_result_burns_less_than_the_optimum():
     assert "0.02 % less" in note and "q 3.6 %" in note
     assert _below_the_optimum(run(0.5, 0.036)) == ""  # burns more: nothing to explain
     assert _below_the_optimum(run(-0.02, 0.0)) == ""  # within every limit: no such reason
+
+
+def test_the_corridor_stays_above_sea_level():
+    from ssto_cli.report.plots import corridor_lines
+
+    speeds = np.linspace(300.0, 7000.0, 200)  # from well below the heating corridor's speeds
+    lines = corridor_lines(Q_LIMIT, HEAT_LIMIT, speeds)
+    for name, (_, h) in lines.items():
+        drawn = h[np.isfinite(h)]
+        assert drawn.size > 100, name
+        assert drawn.min() >= 0.0, (name, drawn.min())  # once drawn to about -3 kft
+    assert np.isnan(lines["Q"][1][0])  # so slow a heating limit of 400 BTU/ft^2/s needs rock

@@ -1,5 +1,6 @@
 """`ssto optimize` end to end on small cases, and the ascent problem's own checks."""
 
+import re
 from pathlib import Path
 
 import h5py
@@ -55,6 +56,13 @@ def test_quick_case_converges_through_the_cli(quick_result):
         assert f["trajectory/mach"][:].max() > 21
     for name in ("altitude_speed.png", "constraints.png", "controls.png"):
         assert (plots / name).stat().st_size > 10_000
+    # progress as it runs: each start and each mesh pass with its iterations and the count so
+    # far, which ends at the result's total
+    starts = re.findall(r"start \d+/\d+ \(.*\): (\d+) IPOPT iterations, .*objective", res.stderr)
+    passes = re.findall(r"mesh pass \d+: \d+ nodes, (\d+) IPOPT iterations", res.stderr)
+    assert starts and passes, res.stderr
+    counts = [int(n) for n in re.findall(r"; (\d+) iterations in all", res.stderr)]
+    assert counts == sorted(counts) and counts[-1] == js["ipopt_iterations"] > 0
 
 
 def test_heating_limit_below_the_initial_state_exits_1_and_says_so(tmp_path):
