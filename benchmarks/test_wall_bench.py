@@ -4,8 +4,8 @@ Usage: python benchmarks/test_wall_bench.py [--repeat 2] [--workers 2] [--tree D
 
 Runs the default suite (``pytest -q``, the slow cases deselected as in ``make test``) with
 ``-p no:xdist`` (serial, as ``make test`` ran before), with ``-n WORKERS`` (tests dealt out
-one by one, so a module's fixtures are built on each worker) and with ``-n WORKERS --dist
-loadscope`` (a module's tests on one worker, as ``make test`` runs them now), alternating,
+one by one, so a module's fixtures are built on each worker; as ``make test`` runs them now)
+and with ``-n WORKERS --dist loadscope`` (a module's tests on one worker), alternating,
 --repeat times each, and prints the median wall time of each with the load average before
 and after. ``--tree`` runs the tests of another checkout of the project
 (put first on PYTHONPATH, so that its code, not the installed one, is what runs; the case
