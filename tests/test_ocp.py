@@ -172,6 +172,50 @@ def test_error_estimate_falls_with_refinement_at_the_scheme_order():
     assert errs[0] / errs[1] > 8
 
 
+def test_a_path_overshoot_splits_its_segment_in_proportion_and_its_neighbours():
+    # a corner of the controls inside a segment: the overshoot falls as h, so a segment
+    # 6 times over the path tolerance is cut in 6, and its neighbours in two (the corner
+    # moves by up to a segment when solved again); a state error alone splits no neighbour
+    mesh = np.linspace(0.0, 1.0, 6)
+    quiet = np.zeros(5)
+    path = np.array([0.0, 0.0, 6e-3, 0.0, 0.0])
+    new = ocp.refine_mesh(mesh, quiet, 1e-6, 4, path, 1e-3)
+    counts = [int(np.sum((new > a + 1e-12) & (new < b - 1e-12))) + 1
+              for a, b in zip(mesh[:-1], mesh[1:], strict=True)]
+    assert counts == [1, 2, 6, 2, 1], counts
+    assert len(ocp.refine_mesh(mesh, quiet, 1e-6, 4, path * 0.5, 1e-2)) == len(mesh)
+
+
+def test_a_refined_mesh_is_graded():
+    # one segment cut in eight beside a long one: the long one is halved until it is at most
+    # four times its neighbour, and nothing else changes
+    mesh = np.array([0.0, 0.1, 1.0])
+    new = ocp.refine_mesh(mesh, np.array([0.05, 0.0]), 1e-6, 4)
+    h = np.diff(new)
+    assert np.all(h[1:] <= 4 * h[:-1] * (1 + 1e-9)) and np.all(h[:-1] <= 4 * h[1:] * (1 + 1e-9))
+    assert np.count_nonzero(new <= 0.1 + 1e-12) == 9  # the cut segment: 8 parts
+    assert new[-1] == 1.0 and len(new) > 10
+
+
+def test_the_pass_whose_limits_hold_best_is_kept(monkeypatch):
+    # a control corner on a limit can move between passes: when the last pass overshoots a
+    # limit between its points more than an earlier one within the mesh tolerance, the
+    # earlier one is returned, and the message says so
+    from ssto_cli.ocp import refine
+
+    script = iter([2e-3, 2e-2])
+    monkeypatch.setattr(
+        refine, "segment_path_violations", lambda ps: np.full(len(ps.t) - 1, next(script))
+    )
+    problem = ocp.Problem((_double_integrator(),), objective=lambda e: 0)
+    sol = ocp.solve(problem, [_line_guess([0, 0], [1, 0])], segments=10, tolerance=1e-7,
+                    path_tolerance=1e-3, max_refinements=1)
+    assert [h["max_path_violation"] for h in sol.history] == [2e-3, 2e-2]
+    assert len(sol.meshes[0]) == 11, "the first pass's mesh"
+    assert "pass 0 of 1 kept" in sol.message
+    assert sol.stats["max_path_violation_between_nodes"] == 2e-3
+
+
 def test_warm_start_on_the_same_mesh_takes_fewer_iterations():
     problem = _brachistochrone()
     guess = ocp.PhaseGuess(
