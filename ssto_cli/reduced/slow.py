@@ -142,58 +142,91 @@ def _deck_values(model: AscentModel, fc: FlightCondition, at: np.ndarray
     return deck_values(mach, h, *air)
 
 
-class _Points:
-    """Points (E, m, h) with a throttle setting each: Eq. (21) and its feasibility there.
+class _Air:
+    """The slow states' flight at altitudes ``h``: what does not depend on the throttles.
 
-    The flight conditions are numpy splines, one call for all points. Points where the
-    dynamic-pressure or heating limit is exceeded (both known from the atmosphere alone) are
-    infeasible whatever the engine does, so only the others go on (unless ``every_point``):
-    the engine's deck values (all modes at once, on the flight condition's atmosphere) and
-    the compiled :func:`_compiled_objective`, one call each for all of them, whatever
-    searches and settings they belong to. The values at the points evaluated do not depend
-    on which others are.
+    The speed V(E, r), the lift of level flight (Eq. 10b), the flight condition and the
+    heating (numpy splines, one call for all points), and the engine's deck values of every
+    mode (one evaluation) at the points where the dynamic-pressure and heating limits hold
+    (both known from the atmosphere alone: elsewhere a point is infeasible whatever the
+    engine does), or at every point with ``every_point``. The settings of one slow state
+    share it (:class:`_Points` takes rows of it).
+    """
+
+    def __init__(self, model: AscentModel, constraints: Constraints, energy: np.ndarray,
+                 mass: np.ndarray, h: np.ndarray, every_point: bool = False) -> None:
+        r = model.earth_radius + h
+        v2 = 2.0 * (energy + model.mu / r)
+        real = v2 > 0
+        self.h, self.mass = h, mass
+        self.v = v = np.sqrt(np.where(real, v2, 1.0))
+        # Eq. (10b) on that speed (model.level_flight_lift's arithmetic), 0 where unreal
+        self.need = np.where(real, mass * (model.mu / r**2 - v**2 / r), 0.0)
+        self.fc = fc = model.flight_condition(v, r)
+        self.heating = model.heating_from_density(fc.density, v)
+        c = constraints
+        ok = real
+        if c.dynamic_pressure.enabled:
+            ok = ok & (fc.dynamic_pressure <= c.dynamic_pressure.limit)
+        if c.heating.enabled:
+            ok = ok & (self.heating <= c.heating.limit)
+        self.ok = ok
+        sel = np.arange(h.size) if every_point else np.flatnonzero(ok)
+        self.evaluated = np.zeros(h.size, bool)
+        self.evaluated[sel] = True
+        self.column = np.zeros(h.size, int)  # a point's column of the deck values
+        self.column[sel] = np.arange(sel.size)
+        self.t_modes = self.isp_modes = np.zeros((0, 0))
+        if sel.size:
+            self.t_modes, self.isp_modes = _deck_values(model, fc, sel)
+
+
+class _Points:
+    """Points with a throttle setting each: Eq. (21) and its feasibility there.
+
+    The points are rows ``row`` of an :class:`_Air` (all of them when ``row`` is None).
+
+    The compiled :func:`_compiled_objective` is called once for all the points where the air
+    was evaluated, whatever searches and settings they belong to. The values at the points
+    evaluated do not depend on which others are.
     """
 
     PAD = 16
     """The compiled call takes a multiple of PAD points (one CasADi map per size)."""
 
-    def __init__(self, model: AscentModel, constraints: Constraints, energy: np.ndarray,
-                 mass: np.ndarray, h: np.ndarray, eta_ab: np.ndarray, eta_r: np.ndarray,
-                 mode: np.ndarray, every_point: bool = False) -> None:
-        self.model, self.constraints = model, constraints
-        r = model.earth_radius + h
-        v2 = 2.0 * (energy + model.mu / r)
-        real = v2 > 0
-        v = np.sqrt(np.where(real, v2, 1.0))
-        with np.errstate(invalid="ignore"):
-            need = np.nan_to_num(model.level_flight_lift(energy, mass, r))
-        fc = model.flight_condition(v, r)
-        heating = model.heating_from_density(fc.density, v)
-        c = constraints
-        ok = real.copy()
-        if c.dynamic_pressure.enabled:
-            ok &= fc.dynamic_pressure <= c.dynamic_pressure.limit
-        if c.heating.enabled:
-            ok &= heating <= c.heating.limit
-        cols = {name: np.zeros(h.shape) for name in _OUTPUTS}
-        cols.update(altitude=h, speed=v, mach=fc.mach, dynamic_pressure=fc.dynamic_pressure,
-                    heating=heating, isp_ab=np.zeros(h.shape))
-        sel = np.arange(h.size) if every_point else np.flatnonzero(ok)
+    def __init__(self, model: AscentModel, constraints: Constraints, air: _Air,
+                 row: np.ndarray | None, eta_ab: np.ndarray, eta_r: np.ndarray,
+                 mode: np.ndarray) -> None:
+        fc = air.fc
+        n = air.h.size if row is None else row.size
+
+        def of(values: np.ndarray) -> np.ndarray:
+            return values if row is None else values[row]
+
+        table = np.zeros((len(_OUTPUTS) + 1, n))  # the outputs and Isp_ab, rows
+        cols = dict(zip((*_OUTPUTS, "isp_ab"), table, strict=True))
+        cols.update(altitude=of(air.h), speed=of(air.v), mach=of(fc.mach),
+                    dynamic_pressure=of(fc.dynamic_pressure), heating=of(air.heating))
+        evaluated = of(air.evaluated)
+        sel = np.flatnonzero(evaluated)
         if sel.size:
-            at = np.resize(sel, -(-sel.size // self.PAD) * self.PAD)
-            t_modes, isp_modes = _deck_values(model, fc, at)
-            t_max = np.take_along_axis(t_modes, mode[at][None], 0)[0]
-            isp = np.take_along_axis(isp_modes, mode[at][None], 0)[0]
-            rows = _compiled_objective(model)(fc.mach[at], fc.dynamic_pressure[at], v[at],
-                                              t_max, isp, need[at], mass[at], eta_ab[at],
-                                              eta_r[at])
-            for name, row in zip(_OUTPUTS, rows, strict=True):
-                cols[name][sel] = row[:sel.size]
-            cols["isp_ab"][sel] = isp[:sel.size]
-        evaluated = np.zeros(h.shape, bool)
-        evaluated[sel] = True
-        ok &= evaluated & (cols["reach"] > 0.5) & np.isfinite(cols["objective"]) & (
-            cols["mass_flow"] > 0)
+            at = np.empty(-(-sel.size // self.PAD) * self.PAD, int)  # rows of the air
+            at[:sel.size] = sel if row is None else row[sel]
+            at[sel.size:] = at[0]  # padding, discarded (the points are independent)
+            pick = np.empty(at.size, int)
+            pick[:sel.size] = sel
+            pick[sel.size:] = sel[0]
+            column = air.column[at]
+            t_max = air.t_modes[mode[pick], column]
+            isp = air.isp_modes[mode[pick], column]
+            rows = _compiled_objective(model)(fc.mach[at], fc.dynamic_pressure[at], air.v[at],
+                                              t_max, isp, air.need[at], air.mass[at],
+                                              eta_ab[pick], eta_r[pick])
+            table[:-1, sel] = rows[:, :sel.size]
+            table[-1, sel] = isp[:sel.size]
+        c = constraints
+        ok = of(air.ok) & evaluated & (cols["reach"] > 0.5) & np.isfinite(
+            cols["objective"]) & (cols["mass_flow"] > 0)
         if c.axial_load.enabled:
             ok &= np.abs(cols["axial_load"]) <= c.axial_load.limit
         if c.normal_load.enabled:
@@ -222,8 +255,9 @@ def objective_grid(
     """
     h = np.asarray(h, float)
     full = np.ones_like(h)
-    p = _Points(model, constraints, energy * full, mass * full, h, eta_ab * full,
-                eta_r * full, np.full(h.shape, int(mode)), every_point=True)
+    air = _Air(model, constraints, energy * full, mass * full, h, every_point=True)
+    p = _Points(model, constraints, air, None, eta_ab * full, eta_r * full,
+                np.full(h.shape, int(mode)))
     return p.cols["objective"], p.cols["alpha"], p.ok
 
 
@@ -255,6 +289,23 @@ ZOOM_POINTS = 41
 """Points of each of the two zooms around a local maximum of the coarse grid."""
 
 
+def _linspace_rows(a: np.ndarray, b: np.ndarray, num: int) -> np.ndarray:
+    """``numpy.linspace(a, b, num, axis=1)`` without its per-call overhead.
+
+    numpy's own arithmetic, so the same values bit for bit: k (b - a)/(num - 1) + a, or
+    (k/(num - 1)) (b - a) + a for every row when one row has zero width, the last point b.
+    """
+    delta = b - a
+    step = delta / (num - 1)
+    k = np.arange(num, dtype=float)
+    if (step == 0).any():
+        out = (k / (num - 1)) * delta[:, None] + a[:, None]
+    else:
+        out = k * step[:, None] + a[:, None]
+    out[:, -1] = b
+    return out
+
+
 @dataclass(frozen=True)
 class _Search:
     """One altitude search: a slow state, its altitude bounds, grid and throttle setting."""
@@ -279,63 +330,83 @@ def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[
     n = len(searches)
     lo = np.array([s.bounds[0] for s in searches])
     hi = np.array([s.bounds[1] for s in searches])
-    energy = np.array([s.energy for s in searches])
-    mass = np.array([s.mass for s in searches])
     eta_ab = np.array([s.setting[0] for s in searches])
     eta_r = np.array([s.setting[1] for s in searches])
     mode = np.array([s.setting[2] for s in searches])
+    energy = np.array([s.energy for s in searches])
+    mass = np.array([s.mass for s in searches])
 
-    def points(o: np.ndarray, h: np.ndarray) -> _Points:
-        return _Points(model, constraints, energy[o], mass[o], h, eta_ab[o], eta_r[o], mode[o])
-
-    # the coarse grids end to end
-    grid = np.concatenate([np.linspace(s.bounds[0], s.bounds[1], s.samples) for s in searches])
-    counts = np.array([s.samples for s in searches])
+    # the coarse grids end to end; the settings of one slow state share its grid's air
+    states: dict[tuple[float, float, tuple[float, float], int], int] = {}
+    for s in searches:
+        states.setdefault((s.energy, s.mass, s.bounds, s.samples), len(states))
+    keys = list(states)
+    sizes = np.array([k[3] for k in keys])
+    offset = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+    air = _Air(model, constraints, np.repeat([k[0] for k in keys], sizes),
+               np.repeat([k[1] for k in keys], sizes),
+               np.concatenate([np.linspace(k[2][0], k[2][1], k[3]) for k in keys]))
+    state = np.array([states[(s.energy, s.mass, s.bounds, s.samples)] for s in searches])
+    counts = sizes[state]
+    owner_of = np.repeat(np.arange(n), counts)
     start = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    row = np.arange(counts.sum()) - np.repeat(start - offset[state], counts)
+    grid = air.h[row]
     first = np.zeros(grid.size, bool)
     first[start] = True
     last = np.zeros(grid.size, bool)
     last[start + counts - 1] = True
-    coarse = points(np.repeat(np.arange(n), counts), grid)
+    coarse = _Points(model, constraints, air, row, eta_ab[owner_of], eta_r[owner_of],
+                     mode[owner_of])
     ok = coarse.ok
     jm = np.where(ok, coarse.cols["objective"], -np.inf)
     left = first | (jm >= np.roll(jm, 1))
     right = last | (jm >= np.roll(jm, -1))
     idx = np.flatnonzero(ok & left & right)  # the maxima, in order of search and altitude
-    owner = np.repeat(np.arange(n), counts)[idx]
+    owner = owner_of[idx]
     a = grid[np.where(first[idx], idx, idx - 1)]
     b = grid[np.where(last[idx], idx, idx + 1)]
     j_best = jm[idx]
-    best = {k: v[idx] for k, v in coarse.cols.items()}
+    # where each maximum's best point is: the evaluation (0 the coarse grid) and its index
+    rounds = [coarse]
+    where_round = np.zeros(idx.size, int)
+    where_at = idx.copy()
     zooming = np.ones(owner.size, bool)
-    for _ in range(2):
+    for level in range(2):
         rows = np.flatnonzero(zooming)
         if rows.size == 0:
             break
-        fine = np.linspace(a[rows], b[rows], ZOOM_POINTS, axis=1)
-        zoom = points(np.repeat(owner[rows], ZOOM_POINTS), fine.ravel())
+        fine = _linspace_rows(a[rows], b[rows], ZOOM_POINTS)
+        o = owner[rows]
+        z_owner = np.repeat(o, ZOOM_POINTS)
+        zoom_air = _Air(model, constraints, energy[z_owner], mass[z_owner], fine.ravel())
+        zoom = _Points(model, constraints, zoom_air, None, eta_ab[z_owner], eta_r[z_owner],
+                       mode[z_owner])
+        rounds.append(zoom)
         zok = zoom.ok.reshape(fine.shape)
         found = zok.any(axis=1)
         jf = np.where(zok, zoom.cols["objective"].reshape(fine.shape), -np.inf)
         k = np.argmax(jf, axis=1)
         at = (np.arange(rows.size), k)
-        flat = np.arange(rows.size) * ZOOM_POINTS + k
         better = found & (jf[at] >= j_best[rows])
         j_best[rows[better]] = jf[at][better]
-        for key, v in zoom.cols.items():
-            best[key][rows[better]] = v[flat][better]
+        where_round[rows[better]] = level + 1
+        where_at[rows[better]] = (np.arange(rows.size) * ZOOM_POINTS + k)[better]
         width = (b[rows] - a[rows]) / (ZOOM_POINTS - 1)
-        o = owner[rows]
         a[rows] = np.where(found, np.maximum(fine[at] - width, lo[o]), a[rows])
         b[rows] = np.where(found, np.minimum(fine[at] + width, hi[o]), b[rows])
         zooming[rows[~found]] = False
     out: list[SlowControl | None] = [None] * n
+    if owner.size == 0:
+        return out
+    # the best maximum of each search (the first of equals): owner is sorted
+    bounds = np.searchsorted(owner, np.arange(n + 1))
     for i, s in enumerate(searches):
-        mine = np.flatnonzero(owner == i)
-        if mine.size == 0:
+        if bounds[i] == bounds[i + 1]:
             continue
-        w = mine[int(np.argmax(j_best[mine]))]
-        flight = {key: float(v[w]) for key, v in best.items()}
+        w = bounds[i] + int(np.argmax(j_best[bounds[i]:bounds[i + 1]]))
+        cols, at_w = rounds[where_round[w]].cols, where_at[w]
+        flight = {key: float(v[at_w]) for key, v in cols.items()}
         out[i] = SlowControl(flight.pop("altitude"), flight["alpha"], *s.setting,
                              float(j_best[w]), "", flight)
     return out
