@@ -1,6 +1,6 @@
 """Parts of the slow control and of a guide run: where the time goes.
 
-Usage: python benchmarks/slow_parts_bench.py [--repeat 5] [--guide]
+Usage: python benchmarks/slow_parts_bench.py [--repeat 5] [--guide] [--search]
 
 * The compiled Eq. (21) objective of the slow control (``reduced.slow._compiled_objective``)
   on 496 points of the paper-qaQ ascent's flight envelope, in CasADi's virtual machine and as
@@ -11,6 +11,9 @@ Usage: python benchmarks/slow_parts_bench.py [--repeat 5] [--guide]
   trajectory computed (a fresh cache directory holding only the compiled slow control), timed
   by part: the imports and the case, the slow trajectory, the closed-loop flight, the result
   file.
+* With ``--search``: one slow-control search (as ``reduce_bench.py`` times it) by part: the
+  engine decks, the compiled objective, the flight conditions and the rest, with the points
+  each part evaluates per search; medians over ``--repeat`` rounds.
 
 Prints the load average before and after.
 """
@@ -114,14 +117,74 @@ def guide() -> None:
         print(f"guide, {label}: {t:.2f} s")
 
 
+def search(repeat: int) -> None:
+    """One slow-control search (the reduce_bench's: 20 points along the paper-qaQ ascent, 5
+    calls each) by part: the engine decks, the compiled objective, the flight conditions
+    (atmosphere), and the rest (the search's own numpy and Python)."""
+    import numpy as np
+
+    from ssto_cli.io.cases import load_case
+    from ssto_cli.model.atmosphere import standard_atmosphere
+    from ssto_cli.model.dynamics import AscentModel
+    from ssto_cli.numerics.compiled import Vectorized
+    from ssto_cli.reduced import slow
+    from ssto_cli.reduced.reduce import reduced_trajectory
+
+    case = load_case(ROOT / "configs" / "paper-qaQ.yaml").case
+    model = AscentModel(case.vehicle, standard_atmosphere())
+    a = reduced_trajectory(case, model, order=0).arrays
+    span = (0.5 * case.initial.altitude, case.target.atmosphere_edge)
+    at = np.linspace(0, len(a["energy"]) - 1, 20).astype(int)
+    parts: dict[str, float] = {}
+    points: dict[str, int] = {}
+
+    def timed(owner: object, name: str, label: str, size: int) -> None:
+        fn = getattr(owner, name)
+
+        def wrapper(*args: object, **kw: object) -> object:
+            t = time.perf_counter()
+            try:
+                return fn(*args, **kw)
+            finally:
+                parts[label] = parts.get(label, 0.0) + time.perf_counter() - t
+                points[label] = points.get(label, 0) + int(np.size(args[size]))
+        setattr(owner, name, wrapper)
+
+    timed(slow, "_deck_values", "engine decks", 2)
+    timed(Vectorized, "__call__", "compiled objective", 1)
+    timed(AscentModel, "flight_condition", "flight conditions", 1)
+    rounds: dict[str, list[float]] = {}
+    calls = 5 * at.size
+    for k in at:  # compiled and warm before the timing
+        slow.slow_control(model, case.constraints, a["energy"][k], a["mass"][k], span)
+    for _ in range(repeat):
+        parts.clear()
+        points.clear()
+        t0 = time.perf_counter()
+        for k in at:
+            for _ in range(5):
+                slow.slow_control(model, case.constraints, a["energy"][k], a["mass"][k], span)
+        total = time.perf_counter() - t0
+        rounds.setdefault("one search, in all", []).append(total / calls)
+        for label, t in parts.items():
+            rounds.setdefault(label, []).append(t / calls)
+        rounds.setdefault("the rest", []).append((total - sum(parts.values())) / calls)
+    for label, ts in rounds.items():
+        count = f", {points[label] / calls:.0f} points" if label in points else ""
+        print(f"search, {label}: {statistics.median(ts) * 1e6:.0f} us{count}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--guide", action="store_true")
+    ap.add_argument("--search", action="store_true", help="one search by part")
     args = ap.parse_args()
     print(f"load average before: {_load()}", flush=True)
     if args.guide:
         guide()
+    if args.search:
+        search(args.repeat)
     objective(args.repeat)
     print(f"load average after: {_load()}")
 
