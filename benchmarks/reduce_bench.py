@@ -6,7 +6,8 @@ Usage:
 Prints the load average before and after, then medians over ``--repeat`` runs of:
 
 * in one process: one slow-control search (Eq. 21 at one (E, m), all candidates; the median
-  over 20 points along the paper-qaQ ascent, each timed over 5 calls) and the whole slow
+  over 20 points along the paper-qaQ ascent, each timed over 5 calls; and its CPU time, the
+  mean over the 20 points, less disturbed by other load) and the whole slow
   trajectory (``reduced_trajectory``, 240 energy steps) at order 0 and 1, wall and CPU time,
   with the fuel to M 21;
 * whole processes: ``ssto reduce configs/paper-qaQ.yaml --order 0`` and ``--order 1``; with
@@ -60,15 +61,17 @@ for order in (0, 1):
     a = rt.arrays
     m21 = float(np.interp(case.target.final_mach, a["mach"], a["mass"]))
     out[f"fuel{order}"] = float(a["mass"][0] - m21)
-calls = []
+calls, cpu = [], []
 rng = (0.5 * case.initial.altitude, case.target.atmosphere_edge)
 for k in np.linspace(0, len(a["energy"]) - 1, 20).astype(int):
     slow_control(model, case.constraints, a["energy"][k], a["mass"][k], rng)
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     for _ in range(5):
         slow_control(model, case.constraints, a["energy"][k], a["mass"][k], rng)
     calls.append((time.perf_counter() - t0) / 5)
+    cpu.append((time.process_time() - c0) / 5)
 out["search"] = statistics.median(calls)
+out["search_cpu"] = sum(cpu) / len(cpu)
 print(json.dumps(out))
 """
 
@@ -168,6 +171,9 @@ def main() -> None:
 
     print(f"\nmedians of {args.repeat} runs")
     row("one slow-control search", "ms", *figures("search"), scale=1e3)
+    if all("search_cpu" in p for ps in probes.values() for p in ps):
+        row("one slow-control search, CPU (mean of the 20 points)", "ms",
+            *figures("search_cpu"), scale=1e3)
     for order in (0, 1):
         row(f"slow trajectory, order {order}, 240 steps, wall", "s", *figures(f"march{order}_wall"))
         row(f"slow trajectory, order {order}, 240 steps, CPU", "s", *figures(f"march{order}_cpu"))

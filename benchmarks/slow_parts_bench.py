@@ -33,6 +33,25 @@ def _load() -> str:
     return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
+def _timed(owner: object, name: str, label: str, parts: dict[str, float],
+           count: tuple[dict[str, int], int] | None = None) -> None:
+    """Replace ``owner.name`` by a wrapper that adds its time to ``parts[label]`` (and, with
+    ``count = (points, i)``, the size of its argument ``i`` to ``points[label]``)."""
+    fn = getattr(owner, name)
+
+    def wrapper(*args: object, **kw: object) -> object:
+        t = time.perf_counter()
+        try:
+            return fn(*args, **kw)
+        finally:
+            parts[label] = parts.get(label, 0.0) + time.perf_counter() - t
+            if count is not None:
+                import numpy as np
+
+                count[0][label] = count[0].get(label, 0) + int(np.size(args[count[1]]))
+    setattr(owner, name, wrapper)
+
+
 def objective(repeat: int) -> None:
     import numpy as np
 
@@ -83,20 +102,9 @@ def guide() -> None:
     load_case(ROOT / "configs" / "paper-tracker.yaml")
     parts = {"imports and the case": time.perf_counter() - t0}
 
-    def timed(module: object, name: str, label: str) -> None:
-        fn = getattr(module, name)
-
-        def wrapper(*a: object, **k: object) -> object:
-            t = time.perf_counter()
-            try:
-                return fn(*a, **k)
-            finally:
-                parts[label] = parts.get(label, 0.0) + time.perf_counter() - t
-        setattr(module, name, wrapper)
-
-    timed(guide_result, "cached_reduced_trajectory", "the slow trajectory")
-    timed(simulate, "fly", "the closed-loop flight")
-    timed(results, "write_result", "the result file")
+    _timed(guide_result, "cached_reduced_trajectory", "the slow trajectory", parts)
+    _timed(simulate, "fly", "the closed-loop flight", parts)
+    _timed(results, "write_result", "the result file", parts)
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["SSTO_CACHE_DIR"] = tmp
         from ssto_cli.model.atmosphere import standard_atmosphere
@@ -138,21 +146,9 @@ def search(repeat: int) -> None:
     parts: dict[str, float] = {}
     points: dict[str, int] = {}
 
-    def timed(owner: object, name: str, label: str, size: int) -> None:
-        fn = getattr(owner, name)
-
-        def wrapper(*args: object, **kw: object) -> object:
-            t = time.perf_counter()
-            try:
-                return fn(*args, **kw)
-            finally:
-                parts[label] = parts.get(label, 0.0) + time.perf_counter() - t
-                points[label] = points.get(label, 0) + int(np.size(args[size]))
-        setattr(owner, name, wrapper)
-
-    timed(slow, "_deck_values", "engine decks", 2)
-    timed(Vectorized, "__call__", "compiled objective", 1)
-    timed(AscentModel, "flight_condition", "flight conditions", 1)
+    _timed(slow, "_deck_values", "engine decks", parts, (points, 2))
+    _timed(Vectorized, "__call__", "compiled objective", parts, (points, 1))
+    _timed(AscentModel, "flight_condition", "flight conditions", parts, (points, 1))
     rounds: dict[str, list[float]] = {}
     calls = 5 * at.size
     for k in at:  # compiled and warm before the timing
