@@ -315,3 +315,102 @@ def test_a_campaign_to_orbit_carries_the_climb_out_figures(tmp_path):
         assert float(row["mass_in_orbit_kg"]) != pytest.approx(s["nominal"]["mass_in_orbit_kg"],
                                                                rel=1e-9)
     assert "apogee_error_m" in s["figures"]
+
+
+# --- air-data fusion and limit margins ------------------------------------------------------
+class _Reading:
+    """A sensor reading q and Q off the truth by fixed relative errors."""
+
+    def __init__(self, outputs, errors):
+        self.outputs, self.errors = outputs, errors
+
+    def evaluate(self, name, radius, energy, mass, mode=0, eta_ab=1.0, eta_r=0.0):
+        d = self.outputs.evaluate(name, radius, energy, mass)
+        return d._replace(value=d.value * (1.0 + self.errors.get(name, 0.0)))
+
+
+def _airdata_case(quick):
+    from ssto_cli.guidance.airdata import AirDataErrors
+    from ssto_cli.guidance.fast import OutputModels
+
+    case, model, _ = quick
+    return AirDataErrors.from_dispersions(case.dispersions), OutputModels(model), model
+
+
+def test_fusion_blends_q_and_heating_by_inverse_variance(quick):
+    from ssto_cli.guidance.airdata import AirData
+
+    errors, outputs, model = _airdata_case(quick)
+    r, m = model.earth_radius + 25_000.0, 120_000.0
+    energy = float(model.specific_energy(1500.0, r))
+    q0 = outputs.evaluate("dynamic_pressure", r, energy, m).value
+    heat0 = outputs.evaluate("heating", r, energy, m).value
+    # the sensors read 3 % low (q) and 5 % low (Q): the model atmosphere at the navigation
+    # state (exact here) pulls q back by its weight; Q from q and V pulls Q back further
+    fused = AirData(errors, _Reading(outputs, {"dynamic_pressure": -0.03, "heating": -0.05}),
+                    outputs, fusion=True, margin=0.0)
+    var_s = errors.bias["dynamic_pressure"] ** 2 + errors.noise["dynamic_pressure"] ** 2
+    rho_sd = float(errors.density.sigma(25_000.0))
+    q = fused.value("dynamic_pressure", r, energy, m)
+    # the navigation's share of q's variance is the density's (altitude and speed errors add
+    # a little): the weight of the sensor is close to var_n / (var_s + var_n)
+    w_s = rho_sd**2 / (var_s + rho_sd**2)
+    assert q / q0 - 1.0 == pytest.approx(-0.03 * w_s, rel=0.05)
+    heat = fused.value("heating", r, energy, m)
+    assert -0.05 < heat / heat0 - 1.0 < 0.5 * (q / q0 - 1.0) * 0.5  # nearer the truth than both
+    # without fusion each estimate is its sensor
+    plain = AirData(errors, _Reading(outputs, {"dynamic_pressure": -0.03, "heating": -0.05}),
+                    outputs, fusion=False, margin=0.0)
+    assert plain.value("heating", r, energy, m) == pytest.approx(0.95 * heat0, rel=1e-12)
+
+
+def test_margins_are_k_sigma_of_the_estimates_bias(quick):
+    from ssto_cli.guidance.airdata import AirData
+
+    errors, outputs, model = _airdata_case(quick)
+    r, m = model.earth_radius + 25_000.0, 120_000.0
+    energy = float(model.specific_energy(1500.0, r))
+    plain = AirData(errors, outputs, outputs, fusion=False, margin=2.0)
+    for name in ("dynamic_pressure", "heating", "axial_load"):
+        assert plain.held_fraction(name, r, energy, m) == pytest.approx(
+            1.0 - 2.0 * errors.bias[name], rel=1e-12)
+    fused = AirData(errors, outputs, outputs, fusion=True, margin=2.0)
+    # the blend's bias is smaller than either source's: a smaller margin
+    for name in ("dynamic_pressure", "heating"):
+        f = fused.held_fraction(name, r, energy, m)
+        assert plain.held_fraction(name, r, energy, m) < f < 1.0
+    assert AirData(errors, outputs, outputs, fusion=True, margin=0.0).held_fraction(
+        "heating", r, energy, m) == 1.0
+
+
+def test_the_tracker_holds_the_measured_limit_below_it_by_the_margin(quick):
+    case, model, slow = quick
+    g = dataclasses.replace(case.guidance, limit_margin=2.0)
+    held = 1.0 - 2.0 * case.dispersions.measurement["dynamic_pressure"].bias.std
+    q_max = case.constraints.dynamic_pressure.limit
+    settled = []
+    for c in (case, dataclasses.replace(case, guidance=g)):
+        a = mc.fly_nominal(_ctx(quick, c))[1]
+        on_q = (a["controller"] == 1) & (a["time"] > 20.0)
+        assert on_q.sum() > 50  # the quick case flies the q limit
+        settled.append(float(np.median(a["dynamic_pressure"][on_q])) / q_max)
+    # on the q arc the flight holds the limit without the margin, and held * limit with it
+    assert settled[0] == pytest.approx(1.0, abs=0.002)
+    assert settled[1] == pytest.approx(held, abs=0.002)
+
+
+@pytest.mark.parametrize("setting", ["air_data_fusion: true", "limit_margin: 2"])
+def test_fusion_and_margin_need_measured_outputs_and_dispersions(tmp_path, setting):
+    base = QUICK.read_text().replace("../vehicles/", str(CONFIGS / "vehicles") + "/")
+    no_disp = base.split("\ndispersions:")[0]
+    for text, field in ((no_disp.replace("measured_outputs: true",
+                                         f"measured_outputs: true\n  {setting}"), "dispersions"),
+                        (base.replace("measured_outputs: true",
+                                      f"measured_outputs: false\n  {setting}"),
+                         "measured_outputs")):
+        path = tmp_path / "case.yaml"
+        path.write_text(text)
+        res = runner.invoke(app, ["montecarlo", str(path), "--runs", "2", "--out",
+                                  str(tmp_path / "mc")])
+        assert res.exit_code == 2, res.output
+        assert f"guidance.{setting.split(':')[0]}" in res.output and field in res.output

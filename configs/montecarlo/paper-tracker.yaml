@@ -10,7 +10,7 @@ vehicle:
 
 initial:
   mach: 3.0
-  dynamic_pressure: 2000 lbf/ft**2    # on the q limit
+  dynamic_pressure: 1900 lbf/ft**2    # 5 % below the q limit: the hand-over's own 3-sigma q spread
   weight: 280000 lbf                  # m = 8703 slug
   flight_path_angle: 0 deg
 
@@ -40,6 +40,8 @@ guidance:
   measured_outputs: true              # q and Q from air data, the paper's robustness argument
   limit_throttle: true                # throttle where lift alone cannot hold a limit
   binding_switch: true                # a later limit taken once it binds
+  air_data_fusion: true               # q and Q estimated from every air-data source at hand
+  limit_margin: 2                     # each limit held 2 sigma of its estimate's bias below it
 
 numerics:
   transcription: hermite-simpson

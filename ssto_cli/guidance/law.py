@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from ssto_cli.guidance.airdata import AirData, AirDataErrors
 from ssto_cli.guidance.fast import (
     OUTPUTS,
     FastController,
@@ -135,6 +136,9 @@ class Guidance:
     _eta_flown: float | None = field(init=False, default=None)
     axial_bias: float = field(init=False, default=0.0)
     """Filtered difference between the flown and the level axial load, g0."""
+    airdata: AirData | None = field(init=False, default=None)
+    """With ``guidance.air_data_fusion`` or ``guidance.limit_margin``: the estimates and margins."""
+    _held: dict[str, float] = field(init=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         g = self.case.guidance
@@ -144,6 +148,11 @@ class Guidance:
         self.measured = (OutputModels(self.measurement_model)
                          if g.measured_outputs and self.measurement_model is not None else None)
         self.inverter = LiftInverter(self.model)
+        if (self.measured is not None and self.case.dispersions is not None
+                and (g.air_data_fusion or g.limit_margin > 0.0)):
+            self.airdata = AirData(AirDataErrors.from_dispersions(self.case.dispersions),
+                                   self.measured, self.outputs, g.air_data_fusion,
+                                   g.limit_margin)
         aero = self.model.vehicle.aero
         c = self.case.controls
         self.alpha_range = (max(c.alpha_min, aero.alpha_min), min(c.alpha_max, aero.alpha_max))
@@ -161,6 +170,8 @@ class Guidance:
               eta_ab: float = 1.0, eta_r: float = 0.0) -> float:
         """Output ``name`` at the state: measured (q, Q with air data) or from the model."""
         if self.measured is not None and name in _MEASURED:
+            if self.airdata is not None:
+                return self.airdata.value(name, radius, energy, mass)
             return self.measured.evaluate(name, radius, energy, mass).value
         return self.outputs.evaluate(name, radius, energy, mass, mode, eta_ab, eta_r).value
 
@@ -236,8 +247,20 @@ class Guidance:
             if name == "axial_load" and self._alpha_flown is not None:
                 source = self.measured if self.measured is not None else self.outputs
                 value = max(value, source.flown_axial_load(v, r, m, self._alpha_flown, mode))
-            out[name] = value / c.limit
+            out[name] = value / self.held_limit(name)
         return out
+
+    def held_limit(self, name: str) -> float:
+        """The value the guidance holds limit ``name`` at (below it by the margin, if any)."""
+        return self._held.get(name, self.case.constraints.by_name(name).limit)
+
+    def _update_held(self, state: tuple[float, float, float, float]) -> None:
+        if self.airdata is None:
+            return
+        v, _, r, m = state
+        energy = float(self.model.specific_energy(v, r))
+        self._held = {name: self.case.constraints.by_name(name).limit
+                      * self.airdata.held_fraction(name, r, energy, m) for name in _SEQUENCE}
 
     def _most_exceeded(self, state: tuple[float, float, float, float]) -> str | None:
         """A later limit of the sequence q, a, Q reached by more than the tracked one's.
@@ -280,6 +303,7 @@ class Guidance:
     def decide(self, t: float, state: tuple[float, float, float, float]) -> Decision:
         """The supervisor at an update: controller, engine mode and throttles."""
         v, _, r, m = state
+        self._update_held(state)
         slow = self.slow_point(float(self.model.specific_energy(v, r)), m)
         if self.law == "tracker":
             mode = self._tracker_mode(v, r)
@@ -324,7 +348,7 @@ class Guidance:
             if not c.enabled:
                 continue
             y = self.value(name, r, energy, m, d.mode)
-            hold = (1.0 + LIMIT_THROTTLE_DEADBAND) * c.limit
+            hold = (1.0 + LIMIT_THROTTLE_DEADBAND) * self.held_limit(name)
             if y <= hold:
                 continue
             rate = -(y - hold) / LIMIT_THROTTLE_TIME / y  # wanted y'/y
@@ -336,8 +360,9 @@ class Guidance:
         if c.enabled:
             source = self.measured if self.measured is not None else self.outputs
             a = source.flown_axial_load(v, r, m, alpha, d.mode, prev, d.eta_r)
-            if a > c.limit or prev < d.eta_ab:  # over the limit, or coming back up
-                wanted = min(wanted, prev + (c.limit - a) * m * self.model.g0 / t_max)
+            a_max = self.held_limit("axial_load")
+            if a > a_max or prev < d.eta_ab:  # over the limit, or coming back up
+                wanted = min(wanted, prev + (a_max - a) * m * self.model.g0 / t_max)
         step = LIMIT_THROTTLE_SLEW * self.case.guidance.update_period
         eta = min(d.eta_ab, max(LIMIT_THROTTLE_MIN, prev - step, min(wanted, prev + step)))
         self._eta_flown = eta
@@ -370,10 +395,13 @@ class Guidance:
         name = decision.controller
         bias = self.axial_bias if name == "axial_load" else 0.0
         if self.law == "tracker" and name in _TRACKED:
-            return self.case.constraints.by_name(name).limit - bias
+            return self.held_limit(name) - bias
         r_s = self.model.earth_radius + slow.altitude
-        return self.outputs.evaluate(name, r_s, energy, mass, decision.mode,
-                                     decision.planned_eta_ab, decision.eta_r).value - bias
+        y_s = self.outputs.evaluate(name, r_s, energy, mass, decision.mode,
+                                    decision.planned_eta_ab, decision.eta_r).value
+        if name in self._held and self.case.constraints.by_name(name).enabled:
+            y_s = min(y_s, self._held[name])  # the margin below an active limit
+        return y_s - bias
 
     def command(self, state: tuple[float, float, float, float], decision: Decision) -> Command:
         """The composite lift (Eqs. 20, 27) and the angle of attack that gives it."""
@@ -383,7 +411,7 @@ class Guidance:
         ref = SlowReference(self.model.earth_radius + slow.altitude, slow.flight_path_angle,
                             slow.velocity, slow.lift)
         y_ref = self.reference(decision, slow, energy, m)
-        measured = (self.measured.evaluate(decision.controller, r, energy, m).value
+        measured = (self.value(decision.controller, r, energy, m, decision.mode)
                     if self.measured is not None and decision.controller in _MEASURED else None)
         lift, out = self.controllers[decision.controller].lift(
             self.outputs, v, gamma, r, m, ref, y_ref, decision.mode, decision.planned_eta_ab,

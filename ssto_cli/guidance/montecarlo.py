@@ -226,7 +226,10 @@ def fly_run(ctx: CampaignContext, run: int) -> dict[str, Any]:
     if any(not e.nominal for e in d.measurement.values()):
         sensors = CampaignSensors(d, scalars, case.guidance.update_period, ctx.seed, run, model)
         if law.measured is not None:
-            law.measured = _MeasuredOutputs(law.measured, sensors)  # type: ignore[assignment]
+            reading = _MeasuredOutputs(law.measured, sensors)
+            law.measured = reading  # type: ignore[assignment]
+            if law.airdata is not None:
+                law.airdata.measured = reading  # the estimates read the sensors
     if case.target.stop == "orbit":
         flight, arrays, cons, orbit_figures = _fly_to_orbit(ctx, kit, case_k, flown, law,
                                                             sensors)

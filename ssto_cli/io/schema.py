@@ -556,6 +556,8 @@ class GuidanceConfig(_Section):
     measured_outputs: bool = False
     limit_throttle: bool = False
     binding_switch: bool = False
+    air_data_fusion: bool = False
+    limit_margin: float = Field(default=0.0, ge=0.0, le=6.0)
     dispersion: DispersionConfig = Field(default_factory=DispersionConfig)
     climbout: ClimbOutConfig = Field(default_factory=ClimbOutConfig)
 
@@ -752,6 +754,19 @@ class CaseConfig(_Section):
         orbit = self.target.orbit_problem()
         if orbit is not None:
             problems.append(orbit)
+        g = self.guidance
+        for name, on in (("air_data_fusion", g.air_data_fusion),
+                         ("limit_margin", g.limit_margin > 0.0)):
+            if on and not g.measured_outputs:
+                problems.append((f"guidance.{name}", "acts on the measured q and Q; expected "
+                                 "guidance.measured_outputs: true with it"))
+            elif on and self.dispersions is None:
+                problems.append((
+                    f"guidance.{name}",
+                    "sized from the sensor and atmosphere errors of the case's dispersions: "
+                    "block; expected a dispersions: block with a measurement: part, or leave "
+                    f"guidance.{name} off",
+                ))
         if not self.target.final_mach > self.initial.mach:
             problems.append((
                 "target.final_mach",
@@ -824,6 +839,8 @@ class CaseConfig(_Section):
                 measured_outputs=g.measured_outputs,
                 limit_throttle=g.limit_throttle,
                 binding_switch=g.binding_switch,
+                air_data_fusion=g.air_data_fusion,
+                limit_margin=g.limit_margin,
                 dispersion=domain.Dispersion(**g.dispersion.model_dump()),
                 climbout=domain.ClimbOut(
                     start=g.climbout.start if isinstance(g.climbout.start, str)

@@ -311,6 +311,14 @@ class GuidanceGains:
     binding_switch
         The tracker takes a later limit the slow solution asks for only once that limit
         binds at least as much as the tracked one.
+    air_data_fusion
+        q and Q estimated from all the air data at hand, blended by inverse variance: the
+        measured q with the model atmosphere's q at the navigation state, the measured Q with
+        the heating implied by that q estimate and the navigation speed (``docs/models.md``,
+        section 9); the errors assumed are the case's ``dispersions`` (its 1-sigma values).
+    limit_margin
+        k: the guidance holds each of q, axial load and heating k sigma of its estimate's bias
+        below the limit (0: at the limit).
     dispersion
         The flown vehicle and atmosphere against the guidance's model
         (:class:`ssto_cli.model.dispersion.Dispersion`).
@@ -333,6 +341,8 @@ class GuidanceGains:
     measured_outputs: bool
     limit_throttle: bool
     binding_switch: bool
+    air_data_fusion: bool
+    limit_margin: float
     dispersion: Dispersion
     climbout: ClimbOut
     # no defaults here: the case file's schema (ssto_cli.io.schema.GuidanceConfig) holds them,
