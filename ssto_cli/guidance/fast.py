@@ -48,6 +48,7 @@ from functools import cached_property
 from typing import NamedTuple
 
 import casadi as ca
+import numpy as np
 
 from ssto_cli.model.case import ControllerGains
 from ssto_cli.model.dynamics import AscentModel
@@ -146,6 +147,7 @@ class OutputModels:
         self._flown_axial: dict[int, Compiled] = {}
         self._forces: dict[int, Compiled] = {}
         self._last: dict[str, tuple[tuple, OutputDerivatives]] = {}
+        self._atmosphere_memo: tuple[tuple[float, float], np.ndarray] | None = None
 
     @cached_property
     def _atmosphere_outputs(self) -> Compiled:
@@ -203,7 +205,8 @@ class OutputModels:
         thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
         a_k = m.alpha_for_normal_force(fc, thrust, m.level_flight_lift(e, mass, r))
         outs = ca.substitute(ca.vertcat(a_l, h1, h2, alpha, f), alpha, a_k)
-        return Compiled.from_expressions(f"level_axial_load_{mode}", [r, e, mass, eta], [outs])
+        return Compiled.from_expressions(f"level_axial_load_{mode}", [r, e, mass, eta], [outs],
+                                         cse=True)
 
     def _flown_axial_function(self, mode: int) -> Compiled:
         if mode not in self._flown_axial:
@@ -244,7 +247,8 @@ class OutputModels:
             t_max = m.vehicle.engine.max_thrust(fc.mach, fc.altitude, mode)
             beta = m.atmosphere.inverse_scale_height(fc.altitude)
             self._forces[mode] = Compiled.from_expressions(
-                f"forces_{mode}", [v, r, alpha], [ca.vertcat(lift, drag, t_max, beta)])
+                f"forces_{mode}", [v, r, alpha], [ca.vertcat(lift, drag, t_max, beta)],
+                cse=True)
         return self._forces[mode]
 
     def forces(self, speed: float, radius: float, alpha: float, mode: int
@@ -276,12 +280,15 @@ class OutputModels:
                   eta_ab: float, eta_r: float) -> OutputDerivatives:
         if name == "altitude":
             return OutputDerivatives(radius - self.model.earth_radius, 1.0, 0.0)
-        if name == "dynamic_pressure":
-            v = self._atmosphere_outputs.first(radius, energy)
-            return OutputDerivatives(float(v[0]), float(v[1]), float(v[2]))
-        if name == "heating":
-            v = self._atmosphere_outputs.first(radius, energy)
-            return OutputDerivatives(float(v[3]), float(v[4]), float(v[5]))
+        if name in ("dynamic_pressure", "heating"):
+            # q and Q come from one call (the last one kept: both are asked at a state)
+            memo = self._atmosphere_memo
+            if memo is None or memo[0] != (radius, energy):
+                memo = self._atmosphere_memo = ((radius, energy),
+                                                self._atmosphere_outputs.first(radius, energy))
+            v = memo[1]
+            j = 0 if name == "dynamic_pressure" else 3
+            return OutputDerivatives(float(v[j]), float(v[j + 1]), float(v[j + 2]))
         if name == "axial_load":
             v = self._axial_function(mode).first(radius, energy, mass, (eta_ab, eta_r))
             return OutputDerivatives(float(v[0]), float(v[1]), float(v[2]))
@@ -345,7 +352,7 @@ class LiftInverter:
         a_k = m.alpha_for_normal_force(fc, thrust, cmd)  # the model's solve
         res = ca.substitute(f, alpha, a_k)
         return Compiled.from_expressions(f"alpha_for_lift_{mode}", [v, r, cmd, eta],
-                                         [ca.vertcat(a_k, res, thrust)])
+                                         [ca.vertcat(a_k, res, thrust)], cse=True)
 
     def __call__(self, speed: float, radius: float, lift: float, mode: int, eta_ab: float,
                  eta_r: float) -> tuple[float, float, float]:

@@ -148,18 +148,6 @@ def _events(case: Case, model: AscentModel, dyn: CompiledDynamics) -> list[Calla
 _EVENT_NAMES = ("final_mach", "propellant", "altitude_low", "altitude_high")
 
 
-def _event_inside(events: list[Callable], t0: float, y0: np.ndarray, t1: float,
-                  y1: np.ndarray) -> bool:
-    """Whether an event changes sign in its direction between two states (as solve_ivp sees)."""
-    for ev in events:
-        g0, g1 = ev(t0, y0), ev(t1, y1)
-        up = g0 <= 0.0 <= g1
-        down = g0 >= 0.0 >= g1
-        if (ev.direction > 0 and up) or (ev.direction < 0 and down):  # type: ignore[attr-defined]
-            return True
-    return False
-
-
 def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float,
         progress: Callable[[float, float], None] | None = None,
         sensors: Sensors | None = None, compiled_step: bool = True) -> Flight:
@@ -200,6 +188,9 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
     switches: list[tuple[float, float, str]] = []
     last: Decision | None = None
     end, message = "", ""
+    mach_next: float | None = None  # the Mach number at y, when the step ahead computed it
+    final_mach, dry = case.target.final_mach, case.vehicle.dry_mass
+    r_low, r_high = model.earth_radius, model.earth_radius + case.target.atmosphere_edge
 
     def record(t_: float, y_: np.ndarray, d: Decision, c: Command) -> None:
         rows.append((t_, *y_, c.alpha, d.eta_ab, d.eta_r, d.mode, CONTROLLER_CODES[d.controller],
@@ -212,7 +203,8 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
             sensors.update(t, y)
             state = sensors.navigate(y)
         d = guidance.decide(t, state)
-        mach = float(dyn.mach.first(y)[0])
+        mach = float(dyn.mach.first(y)[0]) if mach_next is None else mach_next
+        mach_next = None
         if last is not None and d.controller != last.controller:
             switches.append((t, mach, f"controller {last.controller} -> {d.controller}"))
         if last is not None and d.mode != last.mode:
@@ -260,9 +252,17 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
             assert held is not None  # sample and hold: set above
             out = dyn.step(d.mode).first(y, held, span)
             y_new = out[:4]
-            if out[4] < 1.0 and not _event_inside(events, t, y, t_next, y_new):
+            mach_new = float(dyn.mach.first(y_new)[0])
+            # no event inside the interval (the events of _events, their directions):
+            # Mach not up through the final one, mass not down to the dry mass, the radius
+            # not down to the ground nor up to the edge
+            if out[4] < 1.0 and not (
+                    mach - final_mach <= 0.0 <= mach_new - final_mach
+                    or y[3] - dry >= 0.0 >= y_new[3] - dry
+                    or y[2] - r_low >= 0.0 >= y_new[2] - r_low
+                    or r_high - y[2] >= 0.0 >= r_high - y_new[2]):
                 nfev += 7
-                t, y = t_next, y_new
+                t, y, mach_next = t_next, y_new, mach_new
                 if progress is not None:
                     progress(t, mach)
                 continue

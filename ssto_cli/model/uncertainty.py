@@ -169,11 +169,15 @@ class GaussMarkovNoise:
         self.c = self.sigma * math.sqrt(1.0 - self.a * self.a)
         self.rng = rng
         self.value = self.sigma * float(rng.standard_normal()) if self.sigma > 0 else 0.0
+        self._block: list[float] = []
 
     def advance(self) -> float:
         """Step to the next update and return the noise there."""
         if self.sigma > 0.0:
-            self.value = self.a * self.value + self.c * float(self.rng.standard_normal())
+            if not self._block:  # the stream's next numbers, drawn 256 at a time (the same
+                # numbers as one at a time), last first
+                self._block = self.rng.standard_normal(256).tolist()[::-1]
+            self.value = self.a * self.value + self.c * self._block.pop()
         return self.value
 
 

@@ -47,10 +47,16 @@ class Compiled:
             self._buffer.set_res(i, a.data)
 
     @classmethod
-    def from_expressions(cls, name: str, inputs: Sequence[ca.SX], outputs: Sequence[ca.SX]
-                         ) -> Compiled:
-        """Build from SX symbols and expressions."""
-        return cls(ca.Function(name, list(inputs), list(outputs)))
+    def from_expressions(cls, name: str, inputs: Sequence[ca.SX], outputs: Sequence[ca.SX],
+                         cse: bool = False) -> Compiled:
+        """Build from SX symbols and expressions.
+
+        ``cse``: common subexpressions eliminated first (``casadi.cse``; the same values to
+        rounding, fewer instructions where the expressions repeat terms, as the unrolled
+        Newton iterations and the Runge-Kutta stages of the guidance do).
+        """
+        outs = [ca.cse(o) for o in outputs] if cse else list(outputs)
+        return cls(ca.Function(name, list(inputs), outs))
 
     def first(self, *args: float | Sequence[float] | np.ndarray) -> np.ndarray:
         """Evaluate and return the first output (a fresh 1-D array)."""

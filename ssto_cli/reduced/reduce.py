@@ -291,7 +291,7 @@ class SlowManifold:
     def __call__(self, energy: float, mass: float) -> SlowPoint:
         """The slow control at (E, m)."""
         e = self.energy
-        k = int(np.clip(np.searchsorted(e, energy) - 1, 0, len(e) - 2))
+        k = min(max(int(np.searchsorted(e, energy)) - 1, 0), len(e) - 2)
         x = min(max(energy - e[k], 0.0), e[k + 1] - e[k])
         coef = self._coef
 
