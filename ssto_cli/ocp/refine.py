@@ -29,7 +29,14 @@ def uniform_mesh(segments: int) -> np.ndarray:
     return np.linspace(0.0, 1.0, segments + 1)
 
 
-def refine_mesh(mesh: np.ndarray, errors: np.ndarray, tolerance: float, order: int) -> np.ndarray:
+def refine_mesh(
+    mesh: np.ndarray,
+    errors: np.ndarray,
+    tolerance: float,
+    order: int,
+    path_violations: np.ndarray | None = None,
+    path_tolerance: float = np.inf,
+) -> np.ndarray:
     """Split each segment whose error exceeds ``tolerance``.
 
     A segment of error e is split into ceil((e/tol)^(1/(order+1))) equal parts, at least two
@@ -38,23 +45,75 @@ def refine_mesh(mesh: np.ndarray, errors: np.ndarray, tolerance: float, order: i
     an error is usually a switch of the controls (a rocket burn starting, say), which moves by
     up to a segment when the problem is solved again on the finer mesh; without the
     neighbours it lands in a coarse segment and the error comes back.
+
+    A segment whose path constraint is violated between its points by v > ``path_tolerance``
+    (``path_violations``, relative) is split into ceil(v / path_tolerance) parts, two to
+    eight, and its neighbours are halved. Such an overshoot is a corner of the controls (the
+    entry to or exit from a constrained arc) inside the segment, which the quadratic control
+    interpolant rounds: its overshoot falls only as h, not as h^(p+1), and the corner moves
+    to the next segment as often as not when the problem is solved again.
+
+    The refined mesh is then graded (:func:`graded`, no segment over :data:`GRADING` times a
+    neighbour).
     """
     errors = np.asarray(errors, float)
-    parts = np.ones(len(errors), dtype=int)
-    over = errors > tolerance
-    parts[over] = np.clip(
-        np.ceil((errors[over] / tolerance) ** (1.0 / (order + 1))), 2, 8
-    ).astype(int)
-    big = np.flatnonzero(errors > 10.0 * tolerance)
-    for k in np.concatenate([big - 1, big + 1]):
-        if 0 <= k < len(errors):
-            parts[k] = max(parts[k], 2)
+    parts = _parts(errors, tolerance, 1.0 / (order + 1), 10.0 * tolerance)
+    if path_violations is not None:
+        parts = np.maximum(
+            parts, _parts(np.asarray(path_violations, float), path_tolerance, 1.0, 0.0)
+        )
+    return graded(_split(np.asarray(mesh, float), parts), GRADING)
+
+
+GRADING = 4.0
+"""Largest ratio of a refined mesh's segment to its neighbour (:func:`graded`)."""
+
+
+def _split(mesh: np.ndarray, parts: np.ndarray) -> np.ndarray:
     new = [mesh[0]]
-    for k in range(len(errors)):
+    for k in range(len(parts)):
         a, b = mesh[k], mesh[k + 1]
         new.extend(a + (b - a) * np.arange(1, parts[k]) / parts[k])
         new.append(b)
     return np.asarray(new)
+
+
+def graded(mesh: np.ndarray, ratio: float) -> np.ndarray:
+    """``mesh`` with every segment halved until none is over ``ratio`` times a neighbour.
+
+    A refinement that cuts one segment in eight leaves its neighbours eight times as long or
+    more; a control corner the next solve moves by a segment then lands in a coarse one and
+    its error or overshoot comes back (seen on the terminal climb: a corner of the rocket's
+    throttle at the 1 g limit moving out of 0.12 s segments into a 3.5 s one). Grading the
+    mesh bounds what that move can cost.
+    """
+    mesh = np.asarray(mesh, float)
+    while True:
+        h = np.diff(mesh)
+        if len(h) < 2:
+            return mesh
+        nearest = np.minimum(np.append(h[1:], np.inf), np.insert(h[:-1], 0, np.inf))
+        over = h > ratio * nearest * (1.0 + 1e-9)
+        if not over.any():
+            return mesh
+        mesh = _split(mesh, np.where(over, 2, 1))
+
+
+def _parts(
+    errors: np.ndarray, tolerance: float, power: float, neighbours_over: float
+) -> np.ndarray:
+    """Parts of each segment: ceil((e/tol)^power), 2 to 8, where e > tol.
+
+    The neighbours of a segment with e over both ``neighbours_over`` and tol get two at least.
+    """
+    parts = np.ones(len(errors), dtype=int)
+    over = errors > tolerance
+    parts[over] = np.clip(np.ceil((errors[over] / tolerance) ** power), 2, 8).astype(int)
+    big = np.flatnonzero(over & (errors > neighbours_over))
+    for k in np.concatenate([big - 1, big + 1]):
+        if 0 <= k < len(errors):
+            parts[k] = max(parts[k], 2)
+    return parts
 
 
 def solve(
@@ -92,7 +151,7 @@ def solve(
         Target relative local error of every segment; refinement stops below it.
     path_tolerance
         Largest relative path-constraint violation between collocation points; segments
-        above it are split too (their error counts as twice ``tolerance``).
+        above it are split too, in proportion to the violation (:func:`refine_mesh`).
     max_refinements
         Refinement passes after the first solve (0: no refinement, but errors are measured).
     max_nodes
@@ -113,11 +172,14 @@ def solve(
     Returns
     -------
     Solution
-        The last solve; ``history`` lists each pass. Two flags: ``ipopt_success`` (IPOPT
-        converged on the last mesh) and ``mesh_converged`` (the last mesh's error under
-        ``tolerance``, no control spike left). ``success`` is ``ipopt_success`` and, when
-        refinement was allowed (``max_refinements`` > 0), ``mesh_converged``: a fixed-mesh
-        solve (``max_refinements=0``) succeeds when IPOPT converges, its mesh verdict being
+        The last solve, or, when the last pass is not converged, the pass within the mesh
+        tolerance (no spike) with the least path violation between points, if its violation
+        is smaller than the last's (the message says so); ``history`` lists each pass. Two
+        flags: ``ipopt_success`` (IPOPT converged on the returned pass's mesh) and
+        ``mesh_converged`` (that mesh's error under ``tolerance``, no control spike left).
+        ``success`` is ``ipopt_success`` and, when refinement was allowed
+        (``max_refinements`` > 0), ``mesh_converged``: a fixed-mesh solve
+        (``max_refinements=0``) succeeds when IPOPT converges, its mesh verdict being
         reported by the second flag and in the message.
 
     Examples
@@ -154,6 +216,7 @@ def solve(
     total_iter, total_wall, total_build = 0, 0.0, 0.0
     current = list(guesses)
     sol: Solution | None = None
+    kept: tuple[float, int, Solution] | None = None
     for it in range(max_refinements + 1):
         tp = _transcription(problem, tr, meshes, options.map_threads)
         if it == 0 and warm is not None and warm.z is not None \
@@ -190,15 +253,19 @@ def solve(
         converged = (
             max_err <= tolerance and max_path <= path_tolerance and not sol.control_spikes
         )
+        if sol.success and max_err <= tolerance and not sol.control_spikes \
+                and (kept is None or max_path < kept[0]):
+            kept = (max_path, it, sol)
         if not sol.success or converged or it == max_refinements:
             break
         errors = [
-            np.where(
-                (v > path_tolerance) | spike_segments(ps, sp), np.maximum(e, 2.0 * tolerance), e
-            )
-            for e, v, ps, sp in zip(errors, path_viol, sol.phases, spikes, strict=True)
+            np.where(spike_segments(ps, sp), np.maximum(e, 2.0 * tolerance), e)
+            for e, ps, sp in zip(errors, sol.phases, spikes, strict=True)
         ]
-        new = [refine_mesh(m, e, tolerance, tr.order) for m, e in zip(meshes, errors, strict=True)]
+        new = [
+            refine_mesh(m, e, tolerance, tr.order, v, path_tolerance)
+            for m, e, v in zip(meshes, errors, path_viol, strict=True)
+        ]
         if max(len(m) for m in new) > max_nodes:
             sol.message += f"; mesh refinement stopped at the {max_nodes}-node limit"
             break
@@ -208,13 +275,27 @@ def solve(
         ]
         meshes = new
     assert sol is not None
+    chosen = len(history) - 1
+    if sol.success and kept is not None and kept[1] != chosen and (
+        kept[0] < history[-1]["max_path_violation"]
+        or history[-1]["max_error"] > tolerance or sol.control_spikes
+    ):
+        # the corner of a control on a limit can move from pass to pass: keep the pass within
+        # the mesh tolerance whose limits hold best between the nodes, not merely the last
+        _, chosen, sol = kept
+        sol.message += (
+            f"; pass {chosen} of {len(history) - 1} kept (of the passes within the mesh "
+            f"tolerance, the least limit overshoot between nodes, "
+            f"{100 * kept[0]:.3g} % against {100 * history[-1]['max_path_violation']:.3g} % "
+            "on the last)"
+        )
     sol.history = history
     sol.iterations = total_iter
     sol.wall_time = sol.solve_time = total_wall
     sol.build_time = total_build
-    final_err = history[-1]["max_error"]
+    final_err = history[chosen]["max_error"]
     sol.stats["max_mesh_error"] = final_err
-    sol.stats["max_path_violation_between_nodes"] = history[-1]["max_path_violation"]
+    sol.stats["max_path_violation_between_nodes"] = history[chosen]["max_path_violation"]
     sol.mesh_converged = final_err <= tolerance and not sol.control_spikes
     if sol.control_spikes:
         n = len(sol.control_spikes)
