@@ -147,3 +147,33 @@ def test_insertion_figures_of_a_state_on_the_transfer():
     assert fig["mass_in_orbit_kg"] == pytest.approx(
         50_000.0 * math.exp(-fig["insertion_delta_v_m_s"] / (model.g0 * 450.0)))
     assert fig["perigee_altitude_m"] < case.target.atmosphere_edge
+
+
+def test_a_tracking_failure_after_the_predicted_handover_is_not_flown(monkeypatch):
+    # start: predicted decides the hand-over from the states flown so far; a tracking that
+    # fails (saturation, say) after the predicted mass in orbit began to fall is cut there,
+    # as a successful one is; one that fails before the fall, or before the final Mach
+    # number, still ends the flight
+    import dataclasses
+    import types
+
+    import ssto_cli.guidance.climbout as co
+
+    case = load_case(QUICK).case
+    g = case.guidance
+    case = dataclasses.replace(case, guidance=dataclasses.replace(
+        g, climbout=dataclasses.replace(g.climbout, start="predicted")))
+    samples = {"time": np.arange(6.0), "velocity": np.full(6, 7000.0), "radius": np.full(6, 7e6)}
+    flown = types.SimpleNamespace(
+        flight_condition=lambda v, r: types.SimpleNamespace(mach=case.target.final_mach + 1))
+    monkeypatch.setattr(co, "predicted_handover",
+                        lambda *a: (3, [(0.0, 50000.0), (1.0, 50100.0), (3.0, 50050.0)]))
+    s, checks = co.handover_samples(case, None, flown, False, samples)
+    assert s["time"].tolist() == [0.0, 1.0, 2.0, 3.0] and len(checks) == 3
+    monkeypatch.setattr(co, "predicted_handover",
+                        lambda *a: (5, [(0.0, 50000.0), (1.0, 50100.0), (3.0, 50150.0)]))
+    assert co.handover_samples(case, None, flown, False, samples) is None
+    assert co.handover_samples(case, None, flown, True, samples)[0]["time"].size == 6
+    slow = types.SimpleNamespace(
+        flight_condition=lambda v, r: types.SimpleNamespace(mach=case.target.final_mach - 1))
+    assert co.handover_samples(case, None, slow, False, samples) is None

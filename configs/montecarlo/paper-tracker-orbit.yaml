@@ -1,6 +1,6 @@
 # Dispersion campaign of the paper's constraint tracker flown on to orbit
 # (configs/paper-tracker-orbit.yaml): the campaign of configs/montecarlo/paper-tracker.yaml
-# (q and Q from air data, the same dispersions) with the climb-out to the edge of the
+# (the same guidance settings and dispersions) with the climb-out to the edge of the
 # atmosphere and the transfer to the 100 n.mi. orbit; the apogee error is judged at the edge.
 # ssto montecarlo configs/montecarlo/paper-tracker-orbit.yaml --runs 200 --jobs 2
 name: montecarlo-paper-tracker-orbit
@@ -12,7 +12,7 @@ vehicle:
 
 initial:
   mach: 3.0
-  dynamic_pressure: 2000 lbf/ft**2    # on the q limit
+  dynamic_pressure: 1900 lbf/ft**2    # 5 % below the q limit: the hand-over's own 3-sigma q spread
   weight: 280000 lbf                  # m = 8703 slug
   flight_path_angle: 0 deg
 
@@ -43,6 +43,8 @@ guidance:
   measured_outputs: true              # q and Q from air data, the paper's robustness argument
   limit_throttle: true                # throttle where lift alone cannot hold a limit
   binding_switch: true                # a later limit taken once it binds
+  air_data_fusion: true               # q and Q estimated from every air-data source at hand
+  limit_margin: 2                     # each limit held 2 sigma of its estimate's bias below it
   climbout:
     start: predicted                  # hand over where the predicted mass in orbit peaks
     flight_path_angles: [0.5 deg, 1 deg, 2 deg, 3 deg, 4 deg, 6 deg]   # candidates, refined

@@ -78,6 +78,7 @@ __all__ = [
     "OrbitOutcome",
     "climb_out",
     "guide_to_orbit",
+    "handover_samples",
     "insertion",
     "orbit_summary",
 ]
@@ -616,6 +617,40 @@ def predicted_handover(case: Case, model: AscentModel, flown: AscentModel,
     return t.size - 1, checks
 
 
+def _reached(case: Case, flown: AscentModel, samples: dict[str, np.ndarray]) -> bool:
+    """Whether the tracked flight reached the case's final Mach number (where checks begin)."""
+    if not samples or samples["time"].size == 0:
+        return False
+    mach = flown.flight_condition(samples["velocity"][-1], samples["radius"][-1]).mach
+    return bool(float(mach) >= case.target.final_mach)
+
+
+def _fell(checks: list[tuple[float, float]]) -> bool:
+    """Whether the hand-over checks stopped at a fall of the predicted mass in orbit."""
+    return len(checks) > 1 and checks[-1][1] < checks[-2][1]
+
+
+def handover_samples(case: Case, model: AscentModel, flown: AscentModel, success: bool,
+                     samples: dict[str, np.ndarray]
+                     ) -> tuple[dict[str, np.ndarray], list[tuple[float, float]]] | None:
+    """The tracked flight's samples up to the climb-out start, and the hand-over checks.
+
+    ``success``: whether the tracking reached its end (the slow solution's end with
+    ``start: predicted``). With ``start: predicted`` a tracking that failed after the
+    predicted mass in orbit began to fall is cut there as a successful one is: the hand-over
+    decided at that time uses only the states flown until then, so the failure after it would
+    not have been flown. None when the tracking failed before the climb-out would take over.
+    """
+    if case.guidance.climbout.start != "predicted":
+        return (samples, []) if success else None
+    if not (success or _reached(case, flown, samples)):
+        return None
+    k, checks = predicted_handover(case, model, flown, samples)
+    if not (success or _fell(checks)):
+        return None
+    return {name: v[:k + 1] for name, v in samples.items()}, checks
+
+
 def guide_to_orbit(case: Case, model: AscentModel, *, steps: int = 240,
                    progress: Callable[[str, Any], None] | None = None,
                    slow: Any = None) -> OrbitOutcome:
@@ -639,15 +674,13 @@ def guide_to_orbit(case: Case, model: AscentModel, *, steps: int = 240,
     part = guide(tracked, model, steps=steps, progress=progress, slow=slow)
     f = part.flight
     flown = dispersed_model(model, case.guidance.dispersion)
-    if not f.success:
+    taken = handover_samples(case, model, flown, f.success, f.samples)
+    if taken is None:
         return OrbitOutcome(part, None, part.arrays, part.constraints, {}, start_mach, False,
                             f"{f.message} (before the climb-out start, M {start_mach:.2f})",
                             f.end)
-    s = f.samples
-    checks: list[tuple[float, float]] = []
+    s, checks = taken
     if case.guidance.climbout.start == "predicted":
-        k, checks = predicted_handover(case, model, flown, s)
-        s = {name: v[:k + 1] for name, v in s.items()}
         arrays = flight_arrays(flown, s, guidance_model=model)
         part = dataclasses.replace(part, arrays=arrays,
                                    constraints=constraint_report(case, arrays),

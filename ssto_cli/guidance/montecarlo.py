@@ -278,7 +278,7 @@ def _fly_to_orbit(ctx: CampaignContext, kit: _Kit, case: Case, flown: AscentMode
     data the flown vehicle (the sensor errors of the campaign act until the hand-over).
     Returns the flight, the joined arrays, their constraint report and the climb-out figures.
     """
-    from ssto_cli.guidance.climbout import climb_out, climbout_start_mach, predicted_handover
+    from ssto_cli.guidance.climbout import climb_out, climbout_start_mach, handover_samples
     from ssto_cli.guidance.simulate import flight_arrays
 
     model = ctx.model
@@ -289,12 +289,10 @@ def _fly_to_orbit(ctx: CampaignContext, kit: _Kit, case: Case, flown: AscentMode
                                     sensors=sensors)
     nan = math.nan
     out = dict.fromkeys(ORBIT_COLUMNS, nan)
-    if not flight.success:
+    taken = handover_samples(case, model, flown, flight.success, flight.samples)
+    if taken is None:
         return flight, arrays, cons, out
-    s = flight.samples
-    if case.guidance.climbout.start == "predicted":
-        k, _ = predicted_handover(case, model, flown, s)
-        s = {name: v[:k + 1] for name, v in s.items()}
+    s, _ = taken
     state = np.array([s[k][-1] for k in ("velocity", "flight_path_angle", "radius", "mass")])
     co = climb_out(case, model, flown, state, float(s["time"][-1]), int(s["mode"][-1]))
     joined = {k: np.concatenate([s[k], co.samples[k][1:]]) for k in s}
