@@ -392,7 +392,7 @@ def test_the_tracker_holds_the_measured_limit_below_it_by_the_margin(quick):
     for c in (case, dataclasses.replace(case, guidance=g)):
         a = mc.fly_nominal(_ctx(quick, c))[1]
         on_q = (a["controller"] == 1) & (a["time"] > 20.0)
-        assert on_q.sum() > 50  # the quick case flies the q limit
+        assert on_q.sum() > 10  # the quick case flies the q limit (to M 3.6 on the vehicle)
         settled.append(float(np.median(a["dynamic_pressure"][on_q])) / q_max)
     # on the q arc the flight holds the limit without the margin, and held * limit with it
     assert settled[0] == pytest.approx(1.0, abs=0.002)
