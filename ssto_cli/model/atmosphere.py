@@ -624,40 +624,9 @@ def _solve_altitude(fn: Any, target: float, what: str, atm: SmoothAtmosphere) ->
         return lo
     if f_hi == 0.0:
         return hi
-    return _log_regula_falsi(fn, target, lo, hi)
+    from scipy.optimize import brentq  # only where an altitude is solved for
 
-
-def _log_regula_falsi(fn: Any, target: float, lo: float, hi: float) -> float:
-    """Root of log(fn(z) / target) in [lo, hi], fn positive and decreasing, to 1e-7 m.
-
-    The Illinois form of regula falsi on the logarithm: log rho and log q are nearly linear
-    in altitude (exponential atmosphere), so the secant through the bracket lands within
-    metres at once and converges superlinearly; the Illinois halving keeps both ends moving.
-    A few evaluations of the smooth model, where scipy's Brent solver cost the import of
-    ``scipy.optimize`` (a quarter of a second) in every command.
-    """
-    a, b = lo, hi
-    ga, gb = math.log(fn(a) / target), math.log(fn(b) / target)  # ga > 0 > gb
-    z, side = a, 0
-    for _ in range(200):
-        z_new = b - gb * (b - a) / (gb - ga)
-        if not a < z_new < b:  # rounding at convergence: bisect
-            z_new = 0.5 * (a + b)
-        step, z = abs(z_new - z), z_new
-        gz = math.log(fn(z) / target)
-        if gz == 0.0 or step < 1e-7 or b - a < 1e-7:
-            return float(z)
-        if gz > 0.0:
-            a, ga = z, gz
-            if side == 1:
-                gb *= 0.5
-            side = 1
-        else:
-            b, gb = z, gz
-            if side == -1:
-                ga *= 0.5
-            side = -1
-    return float(z)
+    return float(brentq(lambda z: fn(z) - target, lo, hi, xtol=1e-6, rtol=1e-14))
 
 
 def altitude_for_dynamic_pressure(
@@ -665,7 +634,7 @@ def altitude_for_dynamic_pressure(
 ) -> float:
     """Altitude where a flight at Mach ``mach`` has dynamic pressure ``q``.
 
-    Solves 0.5 rho(z) (M a(z))^2 = q on the smooth model (regula falsi on log q). Below 86 km
+    Solves 0.5 rho(z) (M a(z))^2 = q on the smooth model (Brent's method). Below 86 km
     rho a^2 = gamma p, so q(z) decreases with altitude and the root is unique.
 
     Parameters
