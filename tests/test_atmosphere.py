@@ -273,3 +273,10 @@ def test_impossible_dynamic_pressure_is_a_range_error(q):
     assert isinstance(info.value, ValueError)
     with pytest.raises(ValueError, match="positive"):
         altitude_for_dynamic_pressure(-1.0, 3.0)
+
+
+def test_density_and_speed_of_sound_in_one_call_are_the_two_methods_bit_for_bit():
+    atm = standard_atmosphere()
+    z = np.random.default_rng(5).uniform(-5e3, 210e3, 400)
+    rho, a = atm.density_and_speed_of_sound(z)
+    assert np.array_equal(rho, atm.density(z)) and np.array_equal(a, atm.speed_of_sound(z))

@@ -586,3 +586,26 @@ def test_aero_deck_in_a_vehicle_file(tmp_path):
     (tmp_path / "aero.csv").write_text("mach,alpha_deg,cl\n3,0,0.1\n")
     with pytest.raises(DeckError, match="aero.csv, line 1, column 'cd'"):
         load_vehicle_file(path).to_domain(tmp_path)
+
+
+def test_deck_from_raw_is_the_same_arithmetic_in_numpy_and_casadi(vehicle):
+    """The raw decks and :meth:`deck_from_raw` give :meth:`deck_values` bit for bit (numpy),
+    and the CasADi form of the same arithmetic (compiled into the slow control) agrees."""
+    eng = vehicle.engine
+    rng = np.random.default_rng(4)
+    mach = rng.uniform(2.0, 26.0, 300)
+    h = rng.uniform(-1e3, 110e3, 300)
+    atm = eng.atmosphere
+    rho, a = atm.density(h), atm.speed_of_sound(h)
+    n = len(eng.modes)
+    raw = eng.raw_deck_values(mach, h)
+    assert raw.shape == (2 * n, 300)
+    thrust, isp = eng.deck_values(mach, h, rho, a)
+    t2, i2 = eng.deck_from_raw(raw[:n], raw[n:], mach, rho, a)
+    assert np.array_equal(thrust, t2) and np.array_equal(isp, i2)
+    s = [ca.SX.sym(x) for x in ("ct", "isp", "M", "rho", "a")]
+    fn = ca.Function("deck", s, list(eng.deck_from_raw(*s)))
+    for k in range(n):
+        t_ca, i_ca = fn(raw[k], raw[n + k], mach, rho, a)
+        np.testing.assert_allclose(np.ravel(t_ca), thrust[k], rtol=1e-14, atol=1e-9)
+        np.testing.assert_allclose(np.ravel(i_ca), isp[k], rtol=1e-14)

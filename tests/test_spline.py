@@ -16,7 +16,14 @@ import numpy as np
 import pytest
 from scipy.interpolate import BSpline
 
-from ssto_cli.numerics.spline import BSpline1D, BSpline2D, local_forms, share_cells
+from ssto_cli.numerics.spline import (
+    BSpline1D,
+    BSpline2D,
+    SplineStack1D,
+    SplineStack2D,
+    local_forms,
+    share_cells,
+)
 
 RNG = np.random.default_rng(1976)
 
@@ -327,3 +334,30 @@ def test_knots_off_a_uniform_grid_keep_the_bspline_node(wiggly):
     assert wiggly._cells() is None
     assert "_casadi_local" not in wiggly.__dict__ and "_casadi_function" in wiggly.__dict__
     np.testing.assert_allclose(float(f(3.3)), wiggly(3.3), rtol=1e-12)
+
+
+def test_stacks_give_each_spline_alone_bit_for_bit(wiggly, surface):
+    """A stack's one evaluation equals each spline called alone, bit for bit, clamped, in
+    the flat fast path of the 2-D stack and in its broadcasting path."""
+    rng = np.random.default_rng(7)
+    other = BSpline1D(wiggly.knots, wiggly.coeffs[::-1].copy(), wiggly.degree, wiggly.x_min,
+                      wiggly.x_max)
+    x = rng.uniform(wiggly.x_min - 1.0, wiggly.x_max + 1.0, 257)
+    v = SplineStack1D([wiggly, other])(x)
+    assert v.shape == (2, 257)
+    assert np.array_equal(v[0], wiggly(x)) and np.array_equal(v[1], other(x))
+    twin = BSpline2D(surface.knots_x, surface.knots_y, 2.0 * surface.coeffs, surface.degree_x,
+                     surface.degree_y, surface.x_min, surface.x_max, surface.y_min,
+                     surface.y_max)
+    stack = SplineStack2D([surface, twin])
+    xs = rng.uniform(surface.x_min - 1.0, surface.x_max + 1.0, 200)
+    ys = rng.uniform(surface.y_min - 1.0, surface.y_max + 1.0, 200)
+    flat = stack(xs, ys)
+    grid = stack(xs[:20, None], ys[None, :10])
+    assert flat.shape == (2, 200) and grid.shape == (2, 20, 10)
+    for k, s in enumerate((surface, twin)):
+        assert np.array_equal(flat[k], s(xs, ys))
+        assert np.array_equal(grid[k], s(xs[:20, None], ys[None, :10]))
+    with pytest.raises(ValueError, match="share"):
+        SplineStack1D([wiggly, BSpline1D(wiggly.knots, wiggly.coeffs, wiggly.degree,
+                                         wiggly.x_min, 0.5 * (wiggly.x_min + wiggly.x_max))])

@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import functools
 import math
+import weakref
 from dataclasses import dataclass
 from importlib import resources
 from typing import Any, Final
@@ -55,7 +56,7 @@ from numpy.typing import ArrayLike
 
 from ssto_cli.model.constants import G0
 from ssto_cli.numerics import xp
-from ssto_cli.numerics.spline import BSpline1D, share_cells
+from ssto_cli.numerics.spline import BSpline1D, SplineStack1D, share_cells
 
 __all__ = [
     "AtmosphereRangeError",
@@ -369,6 +370,11 @@ def _smooth_knots(z_min: float, z_max: float, spacing: float) -> np.ndarray:
     return knots[(knots > z_min) & (knots < z_max)]
 
 
+_AIR_STACKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Each :class:`SmoothAtmosphere`'s density and speed-of-sound splines as one stack, built at
+the first use (beside the atmosphere, not in it: its pickled bytes key the caches)."""
+
+
 @dataclass(frozen=True, eq=False)
 class SmoothAtmosphere:
     """A twice continuously differentiable atmosphere: cubic B-splines fitted to :func:`us76`.
@@ -468,6 +474,20 @@ class SmoothAtmosphere:
             exp of the ln(rho) spline.
         """
         return xp.exp(self.ln_density_spline(z))
+
+    def density_and_speed_of_sound(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`density` and :meth:`speed_of_sound` at numpy altitudes ``z``, in one call.
+
+        The two splines share their knots, so one evaluation of the B-spline basis serves
+        both (:class:`~ssto_cli.numerics.spline.SplineStack1D`): the same values bit for bit
+        as the two methods, at about half the cost of calling them in turn.
+        """
+        stack = _AIR_STACKS.get(self)
+        if stack is None:
+            stack = _AIR_STACKS[self] = SplineStack1D([self.ln_density_spline,
+                                                       self.speed_of_sound_spline])
+        ln_rho, a = stack(z)
+        return np.exp(ln_rho), a
 
     def speed_of_sound(self, z: Any) -> Any:
         """Speed of sound a(z), m/s (above 86 km the continuation described in :func:`us76`).

@@ -123,8 +123,12 @@ class AscentModel:
     def flight_condition(self, speed: Any, radius: Any) -> FlightCondition:
         """Altitude, density, speed of sound, Mach number and dynamic pressure (Eq. 5)."""
         h = radius - self.earth_radius
-        rho = self.atmosphere.density(h)
-        a = self.atmosphere.speed_of_sound(h)
+        both = getattr(self.atmosphere, "density_and_speed_of_sound", None)
+        if both is not None and isinstance(h, np.ndarray) and h.ndim == 1:
+            rho, a = both(h)  # numpy: one spline evaluation for both, the same values
+        else:
+            rho = self.atmosphere.density(h)
+            a = self.atmosphere.speed_of_sound(h)
         return FlightCondition(h, rho, a, speed / a, 0.5 * rho * speed**2)
 
     def forces(

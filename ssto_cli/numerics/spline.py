@@ -67,7 +67,8 @@ from scipy.interpolate import BSpline, NdBSpline, make_interp_spline, make_lsq_s
 
 from ssto_cli.numerics import xp
 
-__all__ = ["BSpline1D", "BSpline2D", "SplineStack2D", "local_forms", "share_cells"]
+__all__ = ["BSpline1D", "BSpline2D", "SplineStack1D", "SplineStack2D", "local_forms",
+           "share_cells"]
 
 # Derived objects rebuilt on demand (CasADi functions and scipy splines are not pickled).
 _CACHE_KEYS = ("_casadi_function", "_casadi_local", "_scipy")
@@ -756,6 +757,36 @@ class BSpline2D:
         )
 
 
+class SplineStack1D:
+    """Several :class:`BSpline1D` on the same knots and range, evaluated in one call (numpy).
+
+    One evaluation of the B-spline basis serves every spline (scipy's ``BSpline`` with
+    vector-valued coefficients): the values are those of each spline called alone, bit for
+    bit (the same basis values and the same sum, per coefficient column).
+
+    Parameters
+    ----------
+    splines
+        The splines; their knots, degrees and ranges must be equal.
+    """
+
+    def __init__(self, splines: list[BSpline1D]) -> None:
+        s0 = splines[0]
+        for s in splines[1:]:
+            if not (np.array_equal(s.knots, s0.knots)
+                    and (s.degree, s.x_min, s.x_max) == (s0.degree, s0.x_min, s0.x_max)):
+                raise ValueError("the splines of a stack must share knots, degree and range")
+        self._first = s0
+        self._scipy = BSpline(s0.knots, np.stack([s.coeffs for s in splines], axis=-1),
+                              s0.degree, extrapolate=False)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """Values at the clamped points: an array (number of splines, *shape of x)."""
+        s = self._first
+        xc = np.clip(np.asarray(x, dtype=float), s.x_min, s.x_max)
+        return np.moveaxis(self._scipy(xc), -1, 0)
+
+
 class SplineStack2D:
     """Several :class:`BSpline2D` on the same knots and range, evaluated in one call (numpy).
 
@@ -783,6 +814,13 @@ class SplineStack2D:
     def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Values at the clamped points: an array (number of splines, *broadcast shape)."""
         s = self._first
+        if (isinstance(x, np.ndarray) and isinstance(y, np.ndarray) and x.ndim == 1
+                and x.shape == y.shape and x.dtype == y.dtype == np.float64):
+            # flat points (the slow control's grids): clamped straight into the point table
+            points = np.empty((x.size, 2))
+            np.clip(x, s.x_min, s.x_max, out=points[:, 0])
+            np.clip(y, s.y_min, s.y_max, out=points[:, 1])
+            return self._scipy(points).T
         xb, yb = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         points = np.stack([np.clip(xb, s.x_min, s.x_max), np.clip(yb, s.y_min, s.y_max)],
                           axis=-1)

@@ -78,8 +78,20 @@ class SlowControl:
 
 
 _OUTPUTS = ("objective", "alpha", "axial_load", "normal_load", "reach", "lift", "drag",
-            "thrust", "mass_flow")
+            "thrust", "mass_flow", "isp_ab")
 """Rows of the compiled Eq. (21) evaluation, in order."""
+
+
+def _raw_decks(model: AscentModel) -> bool:
+    """Whether the compiled Eq. (21) takes the engine decks' raw spline values.
+
+    True for an engine with ``raw_deck_values`` and ``deck_from_raw`` (the
+    :class:`TabulatedEngine`) that flies in the model's atmosphere: the arithmetic from the
+    splines to T_max_ab and Isp_ab is then compiled with Eq. (21), the same operations.
+    """
+    engine = model.vehicle.engine
+    return (hasattr(engine, "raw_deck_values") and hasattr(engine, "deck_from_raw")
+            and getattr(engine, "atmosphere", None) is model.atmosphere)
 
 _COMPILED: dict[int, tuple[AscentModel, Vectorized]] = {}
 
@@ -87,8 +99,11 @@ _COMPILED: dict[int, tuple[AscentModel, Vectorized]] = {}
 def _compiled_objective(model: AscentModel) -> Vectorized:
     """Eq. (21) at level flight from a flight condition and the engine's deck values.
 
-    Inputs (M, q, V, T_max_ab, Isp_ab, L_o, m, eta_ab, eta_r), one value each per point; rows
-    :data:`_OUTPUTS`. The model's own expressions (Eq. 2 thrust and flow, the level-flight
+    Inputs (M, q, V, D_1, D_2, rho, a, L_o, m, eta_ab, eta_r), one value each per point;
+    rows :data:`_OUTPUTS`. With :func:`_raw_decks` D_1 and D_2 are the engine decks' raw C_T
+    and Isp spline values, turned into T_max_ab and Isp_ab by the engine's own
+    ``deck_from_raw`` (on rho and a); otherwise they are T_max_ab and Isp_ab themselves (rho
+    and a unused). The model's own expressions (Eq. 2 thrust and flow, the level-flight
     solve, the aerodynamic forces, Eq. 6 loads), compiled once per model: the numpy part of a
     grid is the spline look-ups (atmosphere, engine deck), one call each for the grid.
     """
@@ -96,8 +111,11 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     hit = _COMPILED.get(key)
     if hit is not None and hit[0] is model:
         return hit[1]
-    names = ("M", "q", "V", "T_max_ab", "Isp_ab", "L_o", "m", "eta_ab", "eta_r")
-    mach, q, v, t_max, isp, need, mass, eta_ab, eta_r = (ca.SX.sym(n) for n in names)
+    names = ("M", "q", "V", "D_1", "D_2", "rho", "a", "L_o", "m", "eta_ab", "eta_r")
+    symbols = [ca.SX.sym(n) for n in names]
+    mach, q, v, d_1, d_2, rho, a, need, mass, eta_ab, eta_r = symbols
+    t_max, isp = (model.vehicle.engine.deck_from_raw(d_1, d_2, mach, rho, a)
+                  if _raw_decks(model) else (d_1, d_2))
     rocket = model.vehicle.rocket
     aero = model.vehicle.aero
     fc = FlightCondition(0.0, 0.0, 0.0, mach, q)  # the forces need M and q only
@@ -110,12 +128,11 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     j = v * (thrust * ca.cos(alpha) - drag) / (mass * mdot)
     axial, normal = model.load_factors(thrust, lift, drag, alpha, mass)
     reach = ca.fabs(lift + thrust * ca.sin(alpha) - need) <= 1e-3 * ca.fabs(need) + 1.0
-    out = ca.vertcat(j, alpha, axial, normal, reach, lift, drag, thrust, mdot)
+    out = ca.vertcat(j, alpha, axial, normal, reach, lift, drag, thrust, mdot, isp)
     from ssto_cli.reduced.cache import native_directory  # (cache imports this module)
 
-    fn = Vectorized.from_expressions(
-        "slow_objective", [mach, q, v, t_max, isp, need, mass, eta_ab, eta_r], [out],
-        native_directory=native_directory())
+    fn = Vectorized.from_expressions("slow_objective", symbols, [out],
+                                     native_directory=native_directory())
     if len(_COMPILED) >= 8:
         _COMPILED.clear()
     _COMPILED[key] = (model, fn)
@@ -147,7 +164,9 @@ class _Air:
 
     The speed V(E, r), the lift of level flight (Eq. 10b), the flight condition and the
     heating (numpy splines, one call for all points), and the engine's deck values of every
-    mode (one evaluation) at the points where the dynamic-pressure and heating limits hold
+    mode (one evaluation; the raw spline values with :func:`_raw_decks`, T_max_ab and Isp_ab
+    otherwise, rows (2 x modes, columns)) at the points where the dynamic-pressure and
+    heating limits hold
     (both known from the atmosphere alone: elsewhere a point is infeasible whatever the
     engine does), or at every point with ``every_point``. The settings of one slow state
     share it (:class:`_Points` takes rows of it).
@@ -176,9 +195,14 @@ class _Air:
         self.evaluated[sel] = True
         self.column = np.zeros(h.size, int)  # a point's column of the deck values
         self.column[sel] = np.arange(sel.size)
-        self.t_modes = self.isp_modes = np.zeros((0, 0))
+        self.modes = len(model.vehicle.engine.modes)
+        self.decks = np.zeros((0, 0))
         if sel.size:
-            self.t_modes, self.isp_modes = _deck_values(model, fc, sel)
+            if _raw_decks(model):
+                self.decks = model.vehicle.engine.raw_deck_values(fc.mach[sel],
+                                                                  fc.altitude[sel])
+            else:
+                self.decks = np.concatenate(_deck_values(model, fc, sel))
 
 
 class _Points:
@@ -203,8 +227,8 @@ class _Points:
         def of(values: np.ndarray) -> np.ndarray:
             return values if row is None else values[row]
 
-        table = np.zeros((len(_OUTPUTS) + 1, n))  # the outputs and Isp_ab, rows
-        cols = dict(zip((*_OUTPUTS, "isp_ab"), table, strict=True))
+        table = np.zeros((len(_OUTPUTS), n))
+        cols = dict(zip(_OUTPUTS, table, strict=True))
         cols.update(altitude=of(air.h), speed=of(air.v), mach=of(fc.mach),
                     dynamic_pressure=of(fc.dynamic_pressure), heating=of(air.heating))
         evaluated = of(air.evaluated)
@@ -217,13 +241,12 @@ class _Points:
             pick[:sel.size] = sel
             pick[sel.size:] = sel[0]
             column = air.column[at]
-            t_max = air.t_modes[mode[pick], column]
-            isp = air.isp_modes[mode[pick], column]
-            rows = _compiled_objective(model)(fc.mach[at], fc.dynamic_pressure[at], air.v[at],
-                                              t_max, isp, air.need[at], air.mass[at],
-                                              eta_ab[pick], eta_r[pick])
-            table[:-1, sel] = rows[:, :sel.size]
-            table[-1, sel] = isp[:sel.size]
+            m = mode[pick]
+            rows = _compiled_objective(model)(
+                fc.mach[at], fc.dynamic_pressure[at], air.v[at], air.decks[m, column],
+                air.decks[air.modes + m, column], fc.density[at], fc.speed_of_sound[at],
+                air.need[at], air.mass[at], eta_ab[pick], eta_r[pick])
+            table[:, sel] = rows[:, :sel.size]
         c = constraints
         ok = of(air.ok) & evaluated & (cols["reach"] > 0.5) & np.isfinite(
             cols["objective"]) & (cols["mass_flow"] > 0)

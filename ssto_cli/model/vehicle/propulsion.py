@@ -793,12 +793,32 @@ class TabulatedEngine:
             density, speed_of_sound = self.atmosphere.density(h), self.atmosphere.speed_of_sound(h)
         n = len(self.modes)
         raw = self._deck_stack(m, h)
-        q = 0.5 * density * (m * speed_of_sound) ** 2
-        thrust = positive_part(raw[:n], self.thrust_coefficient_smoothing) * q * self.reference_area
+        return self.deck_from_raw(raw[:n], raw[n:], m, density, speed_of_sound)
+
+    def raw_deck_values(self, mach: np.ndarray, altitude: np.ndarray) -> np.ndarray:
+        """The decks' splines S_CT_k, S_Isp_k of every mode at (M, h), numpy only.
+
+        An array (2 x modes, *shape): the C_T splines of the modes, then their Isp splines,
+        before the positive part and the Isp floor (:meth:`deck_from_raw`).
+        """
+        m, h = self._args(mach, altitude)
+        return self._deck_stack(m, h)
+
+    def deck_from_raw(self, raw_ct: Any, raw_isp: Any, mach: Any, density: Any,
+                      speed_of_sound: Any) -> tuple[Any, Any]:
+        """T_max_ab and Isp_ab from the decks' spline values (numpy or CasADi).
+
+        The arithmetic of :meth:`max_thrust` and :meth:`specific_impulse` after the spline
+        look-ups: ``T_max_ab = P_w(S_CT) q S_ref`` (times the operability smoothstep), ``q =
+        rho (M a)^2 / 2``, ``Isp_ab = smooth_max(S_Isp, Isp_floor, w_Isp)``. The slow control
+        compiles it into its Eq. (21) function (one C call instead of numpy's per-array calls).
+        """
+        q = 0.5 * density * (mach * speed_of_sound) ** 2
+        thrust = positive_part(raw_ct, self.thrust_coefficient_smoothing) * q * self.reference_area
         if self.operability is not None:
             q_off, q_full = self.operability
             thrust = thrust * xp.smoothstep((q - q_off) / (q_full - q_off))
-        return thrust, xp.smooth_max(raw[n:], self.isp_floor, self.isp_floor_smoothing)
+        return thrust, xp.smooth_max(raw_isp, self.isp_floor, self.isp_floor_smoothing)
 
     def _deck_stack(self, mach: np.ndarray, altitude: np.ndarray) -> np.ndarray:
         # kept beside the engine, not in it: the engine's pickled bytes key the caches
