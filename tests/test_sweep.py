@@ -13,13 +13,14 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from pydantic import ValidationError
 from typer.testing import CliRunner
 
 from ssto_cli.batch.sweep import (
     PYTHON,
     CaseOutcome,
     CaseTask,
-    expand_range,
+    SweepRange,
     load_sweep,
     run_case,
     run_sweep,
@@ -43,22 +44,32 @@ def sweep_file(tmp_path: Path, body: str, name: str = "s.yaml") -> Path:
 
 
 # --- ranges and expansion -------------------------------------------------------------------
-def test_range_with_units_steps_and_step(tmp_path):
-    f = tmp_path / "x.yaml"
-    assert expand_range({"from": "1500 lbf/ft**2", "to": "2500 lbf/ft**2", "steps": 3}, "p", f) \
+def expand(spec):
+    return SweepRange.model_validate(spec).values()
+
+
+def test_range_with_units_steps_and_step():
+    assert expand({"from": "1500 lbf/ft**2", "to": "2500 lbf/ft**2", "steps": 3}) \
         == ["1500 lbf/ft**2", "2000 lbf/ft**2", "2500 lbf/ft**2"]
     # the end and the step in another unit of the same dimension, values in the unit of from
-    values = expand_range({"from": "300 BTU/ft**2/s", "to": "5678.3 kW/m**2",
-                           "step": "100 BTU/ft**2/s"}, "p", f)
+    values = expand({"from": "300 BTU/ft**2/s", "to": "5678.3 kW/m**2", "step": "100 BTU/ft**2/s"})
     assert values == ["300 BTU/ft**2/s", "400 BTU/ft**2/s", "500 BTU/ft**2/s"]
-    assert expand_range({"from": 20, "to": 40, "step": 10}, "p", f) == [20, 30, 40]
-    assert expand_range({"from": 0.5, "to": 1.0, "steps": 3}, "p", f) == [0.5, 0.75, 1.0]
-    with pytest.raises(CaseError, match=r"p\.to: .*dimension"):
-        expand_range({"from": "300 BTU/ft**2/s", "to": "3 m", "steps": 2}, "p", f)
-    with pytest.raises(CaseError, match=r"p\.steps"):
-        expand_range({"from": 1, "to": 2, "steps": 0}, "p", f)
-    with pytest.raises(CaseError, match="one of steps"):
-        expand_range({"from": 1, "to": 2}, "p", f)
+    assert expand({"from": 20, "to": 40, "step": 10}) == [20, 30, 40]
+    assert expand({"from": 0.5, "to": 1.0, "steps": 3}) == [0.5, 0.75, 1.0]
+    assert expand({"from": 7, "to": 9, "steps": 1}) == [7]
+    with pytest.raises(ValidationError, match=r"(?s)\nto\n.*dimension"):
+        expand({"from": "300 BTU/ft**2/s", "to": "3 m", "steps": 2})
+    with pytest.raises(ValidationError, match=r"\nsteps\n"):
+        expand({"from": 1, "to": 2, "steps": 0})
+    with pytest.raises(ValidationError, match="one of steps"):
+        expand({"from": 1, "to": 2})
+
+
+def test_range_errors_name_the_field_in_the_sweep_file(tmp_path):
+    path = sweep_file(tmp_path, "command: reduce\nparameters:\n  constraints.heating.limit: "
+                      "{from: '300 BTU/ft**2/s', to: '3 m', steps: 2}\n")
+    with pytest.raises(CaseError, match=r"parameters\.constraints\.heating\.limit\.to: .*dim"):
+        load_sweep(path)
 
 
 def test_product_in_snake_order_with_a_tie(tmp_path):

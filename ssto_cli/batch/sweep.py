@@ -70,7 +70,6 @@ import yaml
 from pydantic import (
     AfterValidator,
     BaseModel,
-    BeforeValidator,
     ConfigDict,
     Discriminator,
     Field,
@@ -105,7 +104,6 @@ __all__ = [
     "SweepCase",
     "SweepFile",
     "SweepRange",
-    "expand_range",
     "load_sweep",
     "run_case",
     "run_sweep",
@@ -220,49 +218,20 @@ def _problem(path: Path, field_: str, message: str) -> CaseError:
     return CaseError(path, [(field_, message)])
 
 
-def _schema_problem(dotted: str) -> str | None:
-    """Why ``dotted`` is not a field of a case file, or None if it is one."""
-    from ssto_cli.io.schema import CaseConfig, _model_in
-
-    model: Any = CaseConfig
-    parts = dotted.split(".")
-    for k, part in enumerate(parts):
-        fields = getattr(model, "model_fields", None)
-        where = ".".join(parts[:k])
-        if not fields:
-            return f"{where} has no fields below it"
-        if part not in fields:
-            return (f"unknown path: no field {part!r} in {where or 'a case file'}; expected one "
-                    f"of {', '.join(sorted(fields))}")
-        model = _model_in(fields[part].annotation)
-    if model is not None and model.__name__ != "VehicleFile":
-        return (f"names a section, not a field; expected one of "
-                f"{', '.join(dotted + '.' + f for f in sorted(model.model_fields))}")
-    if model is not None:
-        return "names the vehicle section; sweep vehicle.file instead"
-    return None
-
-
-def _get(data: dict[str, Any], dotted: str) -> Any:
+def _get(data: Any, dotted: str) -> Any:
     """The value at ``dotted`` in ``data``; None where it is not set."""
-    node: Any = data
     for part in dotted.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return None
-        node = node[part]
-    return node
+        data = data.get(part) if isinstance(data, dict) else None
+    return data
 
 
 def _set(data: dict[str, Any], dotted: str, value: Any) -> None:
-    parts = dotted.split(".")
-    node = data
-    for part in parts[:-1]:
-        nxt = node.get(part)
-        if not isinstance(nxt, dict):
-            nxt = {}
-            node[part] = nxt
-        node = nxt
-    node[parts[-1]] = copy.deepcopy(value)
+    *parents, last = dotted.split(".")
+    for part in parents:
+        if not isinstance(data.get(part), dict):
+            data[part] = {}
+        data = data[part]
+    data[last] = copy.deepcopy(value)
 
 
 def _snake(shape: Sequence[int]) -> list[tuple[int, ...]]:
@@ -270,10 +239,7 @@ def _snake(shape: Sequence[int]) -> list[tuple[int, ...]]:
     if not shape:
         return [()]
     inner = _snake(shape[1:])
-    out: list[tuple[int, ...]] = []
-    for i in range(shape[0]):
-        out += [(i, *s) for s in (inner if i % 2 == 0 else inner[::-1])]
-    return out
+    return [(i, *s) for i in range(shape[0]) for s in (inner if i % 2 == 0 else inner[::-1])]
 
 
 class CommandOptionsError(ValueError):
@@ -289,53 +255,27 @@ OptionsChecker = Callable[[str, list[str]], None]
 exist or does not accept the options (the command line passes its own parser's check)."""
 
 
-def _command_options(command: str, options: list[str], path: Path,
-                     check: OptionsChecker | None) -> None:
-    """Check the extra options up front (exit-2 problems before anything runs)."""
-    reserved = [o for o in options if o.split("=", 1)[0] in _RESERVED_OPTIONS]
-    if reserved:
-        raise _problem(path, "options", f"{reserved[0]} is set by the sweep itself; expected "
-                       "only the command's other options")
-    if check is None:
-        return
-    try:
-        check(command, options)
-    except CommandOptionsError as exc:
-        raise _problem(path, exc.field, str(exc)) from None
-
-
 # --- the sweep file as a pydantic model -----------------------------------------------------
-def _end(value: Any) -> Any:
-    if isinstance(value, bool) or not isinstance(value, int | float | str):
-        raise ValueError(f"expected a number, or a number with a unit such as '1500 lbf/ft**2'; "
-                         f"got {short_repr(value)}")
-    return value
-
-
-_End = Annotated[Any, BeforeValidator(_end), WithJsonSchema(
-    {"type": ["number", "string"], "description": "a number, or a number with a unit"})]
-
-
-def _unit_of(start: Any) -> str:
-    """The unit of a range's ``from`` ("" for a bare number)."""
-    m = _NUMBER.match(start) if isinstance(start, str) else None
-    if isinstance(start, str) and not (m and m.group(2)):
-        raise ValueError(f"expected a number with a unit, such as '1500 lbf/ft**2', or a bare "
-                         f"number; got {short_repr(start)}")
-    return m.group(2) if m else ""
-
-
 def _number(value: Any, start: Any) -> float:
-    """``value`` in the unit of ``start``, finite (``ValueError`` saying why not)."""
-    unit = _unit_of(start)
+    """``value`` as a finite number in the unit of a range's ``start`` (``ValueError`` if not)."""
+    m = _NUMBER.match(start) if isinstance(start, str) else None
+    unit = m.group(2) if m else ""
+    if isinstance(value, bool) or not isinstance(value, int | float | str) or (
+            isinstance(start, str) and not unit):
+        raise ValueError(f"expected a number, or a number with a unit such as '1500 lbf/ft**2'; "
+                         f"got {short_repr(value if isinstance(start, str) else start)}")
     try:
-        number = magnitude_in(value, unit) if unit else float(value)
+        number = magnitude_in(str(value), unit) if unit else float(value)
     except (UnitError, ValueError) as exc:
         raise ValueError(f"{exc}; expected the dimension of from ({short_repr(start)})"
                          if unit else "expected a bare number, as from is") from None
     if not math.isfinite(number):
         raise ValueError(f"expected a finite value; got {short_repr(value)}")
     return number
+
+
+_End = Annotated[Any, WithJsonSchema(
+    {"type": ["number", "string"], "description": "a number, or a number with a unit"})]
 
 
 class SweepRange(BaseModel):
@@ -376,13 +316,12 @@ class SweepRange(BaseModel):
         """The values, written in the unit of ``from`` (whole numbers if all ends are)."""
         lo, hi = _number(self.start, self.start), _number(self.to, self.start)
         if self.steps is not None:
-            n = self.steps
-            values = [lo] if n == 1 else [lo + (hi - lo) * k / (n - 1) for k in range(n)]
+            values = [lo + (hi - lo) * k / max(self.steps - 1, 1) for k in range(self.steps)]
         else:
             step = _number(self.step, self.start)
             values = [lo + k * step for k in range(int((hi - lo) / step * (1 + 1e-12)) + 1)]
-        if unit := _unit_of(self.start):
-            return [f"{v:.12g} {unit}" for v in values]
+        if isinstance(self.start, str):
+            return [f"{v:.12g} {_NUMBER.match(self.start).group(2)}" for v in values]  # type: ignore[union-attr]
         if all(isinstance(v, int) for v in (self.start, self.to, self.step or self.steps)):
             return [round(v) for v in values]
         return [float(f"{v:.12g}") for v in values]
@@ -395,8 +334,23 @@ def _not_empty(values: list[Any]) -> list[Any]:
 
 
 def _case_field(dotted: str) -> str:
-    if why := _schema_problem(dotted):
-        raise ValueError(why)
+    """``dotted`` if it names a field of a case file (``ValueError`` saying why not)."""
+    from ssto_cli.io.schema import CaseConfig, _model_in
+
+    model: Any = CaseConfig
+    parts = dotted.split(".")
+    for k, part in enumerate(parts):
+        fields, where = getattr(model, "model_fields", None), ".".join(parts[:k])
+        if not fields or part not in fields:
+            raise ValueError(f"unknown path: no field {part!r} in {where or 'a case file'}; "
+                             f"expected one of {', '.join(sorted(fields))}" if fields else
+                             f"{where} has no fields below it")
+        model = _model_in(fields[part].annotation)
+    if model is not None:
+        raise ValueError("names the vehicle section; sweep vehicle.file instead"
+                         if model.__name__ == "VehicleFile" else
+                         "names a section, not a field; expected one of "
+                         + ", ".join(f"{dotted}.{f}" for f in sorted(model.model_fields)))
     return dotted
 
 
@@ -449,19 +403,27 @@ class SweepFile(BaseModel):
             return [(i,) * len(lengths) for i in range(lengths[0])]
         return _snake(lengths)
 
-
-def expand_range(spec: dict[str, Any], where: str, path: Path) -> list[Any]:
-    """Values of a range ``{from, to, steps}`` or ``{from, to, step}`` (see the module doc).
-
-    Raises
-    ------
-    CaseError
-        Naming ``path`` and the field ``where`` when the range is not usable.
-    """
-    try:
-        return SweepRange.model_validate(spec).values()
-    except ValidationError as exc:
-        raise CaseError(path, validation_problems(exc, SweepRange, prefix=where)) from None
+    def check(self, path: Path, base: dict[str, Any], check_options: OptionsChecker | None
+              ) -> None:
+        """What needs the base case or the command's parser: options and ties (``CaseError``)."""
+        for option in (str(o) for o in self.options):
+            if option.split("=", 1)[0] in _RESERVED_OPTIONS:
+                raise _problem(path, "options", f"{option} is set by the sweep itself; "
+                               "expected only the command's other options")
+        try:
+            if check_options is not None:
+                check_options(self.command, [str(o) for o in self.options])
+        except CommandOptionsError as exc:
+            raise _problem(path, exc.field, str(exc)) from None
+        for target, source in self.tie.items():
+            why = ("the field is also swept; expected either a parameter or a tie"
+                   if target in self.parameters else
+                   f"its source {source} is itself tied; expected a parameter or a field of "
+                   "the base case" if source in self.tie else
+                   f"its source {source} is neither swept nor set in the base case"
+                   if source not in self.parameters and _get(base, source) is None else "")
+            if why:
+                raise _problem(path, f"tie.{target}", why)
 
 
 def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) -> Sweep:
@@ -480,72 +442,53 @@ def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) ->
         does not validate.
     """
     path = Path(path)
-    data, _, _ = read_yaml_file(path, "a sweep file")
     try:
-        spec = SweepFile.model_validate(data)
+        spec = SweepFile.model_validate(read_yaml_file(path, "a sweep file")[0])
     except ValidationError as exc:
         raise CaseError(path, validation_problems(exc, SweepFile)) from None
-    name, options, ties = spec.name or path.stem, [str(o) for o in spec.options], spec.tie
-    base = (path.parent / spec.base).resolve()
+    name, options, base = spec.name or path.stem, [str(o) for o in spec.options], \
+        (path.parent / spec.base).resolve()
     if not base.is_file():
         raise _problem(path, "base", f"the base case {base} does not exist; expected a case file "
                        "relative to the sweep file's directory")
-    _command_options(spec.command, options, path, check_options)
     base_data, base_text, _ = read_yaml_file(base, "a case file")
     parse_case_text(base_text, base)  # the base case itself must be good
-    for target, source in ties.items():
-        why = ("the field is also swept; expected either a parameter or a tie"
-               if target in spec.parameters else
-               f"its source {source} is itself tied; expected a parameter or a field of the "
-               "base case" if source in ties else
-               f"its source {source} is neither swept nor set in the base case {base.name}"
-               if source not in spec.parameters and _get(base_data, source) is None else "")
-        if why:
-            raise _problem(path, f"tie.{target}", why)
+    spec.check(path, base_data, check_options)
     parameters: dict[str, list[Any]] = dict(spec.parameters)  # type: ignore[arg-type]
-    names = list(parameters)
-
     cases: list[SweepCase] = []
     seen: dict[str, int] = {}
     taken: set[str] = set()
     for index, idx in enumerate(spec.grid()):
-        case_data = copy.deepcopy(base_data)
-        chosen = {n: parameters[n][i] for n, i in zip(names, idx, strict=True)}
+        data = copy.deepcopy(base_data)
+        chosen = {n: values[i] for (n, values), i in zip(parameters.items(), idx, strict=True)}
         for n, v in chosen.items():
-            _set(case_data, n, v)
-        for target, source in ties.items():
-            chosen[target] = _get(case_data, source)
-            _set(case_data, target, chosen[target])
-        vehicle = case_data.get("vehicle")
-        if isinstance(vehicle, dict) and isinstance(vehicle.get("file"), str):
+            _set(data, n, v)
+        for target, source in spec.tie.items():  # after the parameters
+            _set(data, target, chosen.setdefault(target, _get(data, source)))
+        if isinstance(vehicle := data.get("vehicle"), dict) and isinstance(
+                vehicle.get("file"), str):
             vehicle["file"] = str((base.parent / vehicle["file"]).resolve())
-        case_data["name"] = f"{name}-{index + 1}"
         label = ", ".join(f"{k}={short_repr(v) if not isinstance(v, str) else v[:60]}"
                           for k, v in chosen.items())
         try:
-            config, _ = parse_case_text(yaml.safe_dump(case_data, sort_keys=False), path)
+            config, _ = parse_case_text(yaml.safe_dump(data, sort_keys=False), path)
         except CaseError as exc:
-            raise CaseError(path, [(f"case {index + 1} ({label}): {f}" if f else
-                                    f"case {index + 1} ({label})", m)
+            raise CaseError(path, [(f"case {index + 1} ({label})" + (f": {f}" if f else ""), m)
                                    for f, m in exc.problems]) from None
-        dumped = config.model_dump(mode="json", exclude_defaults=True)
-        for key in ("name", "description"):
-            dumped.pop(key, None)
+        dumped = config.model_dump(mode="json", exclude_defaults=True,
+                                   exclude={"name", "description"})
         dumped["vehicle"] = vehicle_digest(config.vehicle, path)
         digest = canonical_digest({"command": spec.command, "options": options, "case": dumped})
-        if digest in seen:
-            raise _problem(path, "parameters", f"cases {seen[digest] + 1} and {index + 1} are "
-                           f"the same case ({label}); expected distinct values")
-        seen[digest] = index
-        # the case is named by what was swept: legends and tables say gains-omega_n-1.03_rad_s,
-        # its description omega_n = 1.03 rad/s
-        title = swept_title({n: chosen[n] for n in names})
-        case_data["name"] = _file_name(f"{name}-{title}", f"{name}-{index + 1}", taken)
-        case_data["description"] = f"{name} sweep, case {index + 1}: {title}"
-        cases.append(SweepCase(index, tuple(idx), chosen, case_data, digest,
-                               case_digest(config, path)))
+        if (first := seen.setdefault(digest, index)) != index:
+            raise _problem(path, "parameters", f"cases {first + 1} and {index + 1} are the same "
+                           f"case ({label}); expected distinct values")
+        # named by what was swept: legends and tables say gains-omega_n-1.03_rad_s
+        title = swept_title({n: chosen[n] for n in parameters})
+        data["name"] = _file_name(f"{name}-{title}", f"{name}-{index + 1}", taken)
+        data["description"] = f"{name} sweep, case {index + 1}: {title}"
+        cases.append(SweepCase(index, tuple(idx), chosen, data, digest, case_digest(config, path)))
     return Sweep(path, name, base, spec.command, tuple(options), spec.combine, parameters,
-                 dict(ties), spec.continuation, cases)
+                 dict(spec.tie), spec.continuation, cases)
 
 
 # --- running one case -----------------------------------------------------------------------
