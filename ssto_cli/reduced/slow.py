@@ -90,7 +90,8 @@ def _raw_decks(model: AscentModel) -> bool:
     splines to T_max_ab and Isp_ab is then compiled with Eq. (21), the same operations.
     """
     engine = model.vehicle.engine
-    return (hasattr(engine, "raw_deck_values") and hasattr(engine, "deck_from_raw")
+    cls = type(engine)  # on the class: not through a wrapper that delegates (a dispersion)
+    return (hasattr(cls, "raw_deck_values") and hasattr(cls, "deck_from_raw")
             and getattr(engine, "atmosphere", None) is model.atmosphere)
 
 _COMPILED: dict[int, tuple[AscentModel, Vectorized]] = {}
