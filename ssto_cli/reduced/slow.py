@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -82,17 +83,18 @@ _OUTPUTS = ("objective", "alpha", "axial_load", "normal_load", "reach", "lift", 
 """Rows of the compiled Eq. (21) evaluation, in order."""
 
 
-def _raw_decks(model: AscentModel) -> bool:
-    """Whether the compiled Eq. (21) takes the engine decks' raw spline values.
+def _raw_decks(model: AscentModel) -> Any:
+    """The engine when the compiled Eq. (21) takes its decks' raw spline values, else None.
 
-    True for an engine with ``raw_deck_values`` and ``deck_from_raw`` (the
+    So for an engine with ``raw_deck_values`` and ``deck_from_raw`` (the
     :class:`TabulatedEngine`) that flies in the model's atmosphere: the arithmetic from the
     splines to T_max_ab and Isp_ab is then compiled with Eq. (21), the same operations.
     """
     engine = model.vehicle.engine
     cls = type(engine)  # on the class: not through a wrapper that delegates (a dispersion)
-    return (hasattr(cls, "raw_deck_values") and hasattr(cls, "deck_from_raw")
-            and getattr(engine, "atmosphere", None) is model.atmosphere)
+    raw = (hasattr(cls, "raw_deck_values") and hasattr(cls, "deck_from_raw")
+           and getattr(engine, "atmosphere", None) is model.atmosphere)
+    return engine if raw else None
 
 _COMPILED: dict[int, tuple[AscentModel, Vectorized]] = {}
 
@@ -115,8 +117,8 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     names = ("M", "q", "V", "D_1", "D_2", "rho", "a", "L_o", "m", "eta_ab", "eta_r")
     symbols = [ca.SX.sym(n) for n in names]
     mach, q, v, d_1, d_2, rho, a, need, mass, eta_ab, eta_r = symbols
-    t_max, isp = (model.vehicle.engine.deck_from_raw(d_1, d_2, mach, rho, a)
-                  if _raw_decks(model) else (d_1, d_2))
+    engine = _raw_decks(model)
+    t_max, isp = (d_1, d_2) if engine is None else engine.deck_from_raw(d_1, d_2, mach, rho, a)
     rocket = model.vehicle.rocket
     aero = model.vehicle.aero
     fc = FlightCondition(0.0, 0.0, 0.0, mach, q)  # the forces need M and q only
@@ -199,11 +201,9 @@ class _Air:
         self.modes = len(model.vehicle.engine.modes)
         self.decks = np.zeros((0, 0))
         if sel.size:
-            if _raw_decks(model):
-                self.decks = model.vehicle.engine.raw_deck_values(fc.mach[sel],
-                                                                  fc.altitude[sel])
-            else:
-                self.decks = np.concatenate(_deck_values(model, fc, sel))
+            engine = _raw_decks(model)
+            self.decks = (np.concatenate(_deck_values(model, fc, sel)) if engine is None
+                          else engine.raw_deck_values(fc.mach[sel], fc.altitude[sel]))
 
 
 class _Points:
