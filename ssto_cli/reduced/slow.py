@@ -222,16 +222,14 @@ class _Points:
     def __init__(self, model: AscentModel, constraints: Constraints, air: _Air,
                  row: np.ndarray | None, eta_ab: np.ndarray, eta_r: np.ndarray,
                  mode: np.ndarray) -> None:
-        fc = air.fc
         n = air.h.size if row is None else row.size
+        self.air, self.row = air, row
 
         def of(values: np.ndarray) -> np.ndarray:
             return values if row is None else values[row]
 
         table = np.zeros((len(_OUTPUTS), n))
         cols = dict(zip(_OUTPUTS, table, strict=True))
-        cols.update(altitude=of(air.h), speed=of(air.v), mach=of(fc.mach),
-                    dynamic_pressure=of(fc.dynamic_pressure), heating=of(air.heating))
         evaluated = of(air.evaluated)
         sel = np.flatnonzero(evaluated)
         if sel.size:
@@ -243,6 +241,7 @@ class _Points:
             pick[sel.size:] = sel[0]
             column = air.column[at]
             m = mode[pick]
+            fc = air.fc
             rows = _compiled_objective(model)(
                 fc.mach[at], fc.dynamic_pressure[at], air.v[at], air.decks[m, column],
                 air.decks[air.modes + m, column], fc.density[at], fc.speed_of_sound[at],
@@ -256,6 +255,18 @@ class _Points:
         if c.normal_load.enabled:
             ok &= np.abs(cols["normal_load"]) <= c.normal_load.limit
         self.cols, self.ok = cols, ok
+
+    def flight_at(self, i: int) -> dict[str, float]:
+        """The flight at point ``i``: the outputs, then the altitude, speed, Mach number,
+        dynamic pressure and heating (:attr:`SlowControl.flight`, with the altitude)."""
+        air = self.air
+        j = i if self.row is None else int(self.row[i])
+        flight = {key: float(v[i]) for key, v in self.cols.items()}
+        flight.update(altitude=float(air.h[j]), speed=float(air.v[j]),
+                      mach=float(air.fc.mach[j]),
+                      dynamic_pressure=float(air.fc.dynamic_pressure[j]),
+                      heating=float(air.heating[j]))
+        return flight
 
 
 def objective_grid(
@@ -429,8 +440,7 @@ def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[
         if bounds[i] == bounds[i + 1]:
             continue
         w = bounds[i] + int(np.argmax(j_best[bounds[i]:bounds[i + 1]]))
-        cols, at_w = rounds[where_round[w]].cols, where_at[w]
-        flight = {key: float(v[at_w]) for key, v in cols.items()}
+        flight = rounds[where_round[w]].flight_at(int(where_at[w]))
         out[i] = SlowControl(flight.pop("altitude"), flight["alpha"], *s.setting,
                              float(j_best[w]), "", flight)
     return out
