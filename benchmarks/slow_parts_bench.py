@@ -12,7 +12,8 @@ Usage: python benchmarks/slow_parts_bench.py [--repeat 5] [--guide] [--search]
   by part: the imports and the case, the slow trajectory, the closed-loop flight, the result
   file.
 * With ``--search``: one slow-control search (as ``reduce_bench.py`` times it) by part: the
-  engine decks, the compiled objective, the flight conditions and the rest, with the points
+  engine decks (their spline look-ups; the arithmetic after them is compiled with Eq. 21 for
+  the tabulated engine), the compiled objective, the flight conditions and the rest, with the points
   each part evaluates per search; medians over ``--repeat`` rounds.
 
 Prints the load average before and after.
@@ -73,9 +74,12 @@ def objective(repeat: int) -> None:
         return
     n = 496
     rng = np.random.default_rng(0)
+    # (M, q, V, the decks' raw C_T and Isp or T_max_ab and Isp_ab, rho, a, L_o, m, throttles)
+    decks = ([rng.uniform(0.2, 1.5, n), rng.uniform(1000, 3000, n)] if slow._raw_decks(model)
+             is not None else [rng.uniform(1e5, 8e5, n), rng.uniform(1000, 3000, n)])
     args = [rng.uniform(3, 20, n), rng.uniform(2e4, 9e4, n), rng.uniform(900, 6000, n),
-            rng.uniform(1e5, 8e5, n), rng.uniform(1000, 3000, n), rng.uniform(5e5, 1.2e6, n),
-            np.full(n, 1.2e5), np.ones(n), np.zeros(n)]
+            *decks, rng.uniform(1e-3, 5e-2, n), rng.uniform(290, 310, n),
+            rng.uniform(5e5, 1.2e6, n), np.full(n, 1.2e5), np.ones(n), np.zeros(n)]
     fns = {"virtual machine": Compiled(vm.map(n)), "machine code": Compiled(c.map(n))}
     per: dict[str, list[float]] = {k: [] for k in fns}
     for _ in range(repeat):
@@ -88,7 +92,11 @@ def objective(repeat: int) -> None:
     a, b = (fn.first(*args) for fn in fns.values())
     for name, t in per.items():
         print(f"Eq. (21) objective, {name}: {1e6 * statistics.median(t):.2f} us a point")
-    print(f"largest difference: {float(np.max(np.abs(a - b))):.3g}")
+    finite = np.isfinite(a) & np.isfinite(b)
+    rest = "equal" if np.array_equal(a[~finite], b[~finite], equal_nan=True) else "DIFFER"
+    print(f"largest difference: {float(np.max(a[finite] - b[finite], initial=0.0)):.3g}, "
+          f"{float(np.min(a[finite] - b[finite], initial=0.0)):.3g} (finite values; the "
+          f"others {rest})")
 
 
 def guide() -> None:
@@ -146,7 +154,11 @@ def search(repeat: int) -> None:
     parts: dict[str, float] = {}
     points: dict[str, int] = {}
 
-    _timed(slow, "_deck_values", "engine decks", parts, (points, 2))
+    engine = slow._raw_decks(model)
+    if engine is None:  # T_max_ab and Isp_ab in numpy
+        _timed(slow, "_deck_values", "engine decks", parts, (points, 2))
+    else:  # the raw spline values (their arithmetic is in the compiled objective)
+        _timed(type(engine), "raw_deck_values", "engine decks", parts, (points, 1))
     _timed(Vectorized, "__call__", "compiled objective", parts, (points, 1))
     _timed(AscentModel, "flight_condition", "flight conditions", parts, (points, 1))
     rounds: dict[str, list[float]] = {}
