@@ -257,8 +257,10 @@ class _Points:
         self.cols, self.ok = cols, ok
 
     def flight_at(self, i: int) -> dict[str, float]:
-        """The flight at point ``i``: the outputs, then the altitude, speed, Mach number,
-        dynamic pressure and heating (:attr:`SlowControl.flight`, with the altitude)."""
+        """The flight at point ``i`` (:attr:`SlowControl.flight`, with the altitude).
+
+        The outputs, then the altitude, speed, Mach number, dynamic pressure and heating.
+        """
         air = self.air
         j = i if self.row is None else int(self.row[i])
         flight = {key: float(v[i]) for key, v in self.cols.items()}
