@@ -784,7 +784,8 @@ class SplineStack1D:
         """Values at the clamped points: an array (number of splines, *shape of x)."""
         s = self._first
         xc = np.clip(np.asarray(x, dtype=float), s.x_min, s.x_max)
-        return np.moveaxis(self._scipy(xc), -1, 0)
+        values = self._scipy(xc)
+        return values.T if xc.ndim == 1 else np.moveaxis(values, -1, 0)
 
 
 class SplineStack2D:

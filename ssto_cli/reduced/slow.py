@@ -397,8 +397,14 @@ def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[
                      mode[owner_of])
     ok = coarse.ok
     jm = np.where(ok, coarse.cols["objective"], -np.inf)
-    left = first | (jm >= np.roll(jm, 1))
-    right = last | (jm >= np.roll(jm, -1))
+    # each point against its neighbours (np.roll's values, by slicing: the wrapped ends are
+    # first and last anyway)
+    before, after = np.empty_like(jm), np.empty_like(jm)
+    if jm.size:
+        before[0], before[1:] = jm[-1], jm[:-1]
+        after[-1], after[:-1] = jm[0], jm[1:]
+    left = first | (jm >= before)
+    right = last | (jm >= after)
     idx = np.flatnonzero(ok & left & right)  # the maxima, in order of search and altitude
     owner = owner_of[idx]
     a = grid[np.where(first[idx], idx, idx - 1)]

@@ -801,6 +801,9 @@ class TabulatedEngine:
         An array (2 x modes, *shape): the C_T splines of the modes, then their Isp splines,
         before the positive part and the Isp floor (:meth:`deck_from_raw`).
         """
+        if (isinstance(mach, np.ndarray) and isinstance(altitude, np.ndarray)
+                and mach.shape == altitude.shape and mach.dtype == altitude.dtype == np.float64):
+            return self._deck_stack(mach, altitude)  # already what _args would make
         m, h = self._args(mach, altitude)
         return self._deck_stack(m, h)
 
