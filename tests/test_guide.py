@@ -212,6 +212,31 @@ def test_axial_load_correction_moves_the_reference_by_the_filtered_difference(
     assert law.reference(d, slow, energy0, state[3]) == pytest.approx(1.0 - law.axial_bias)
 
 
+def test_axial_load_correction_does_not_count_the_limit_throttle_as_a_model_error(
+        paper_case, paper_model):
+    # the limit throttle flies eta 0.5 where the law asks for 1: the flown load is lower by
+    # the cut thrust, which the level load at the flown throttle shares; at the law's
+    # throttle the difference would read as a model error and raise the reference
+    from ssto_cli.guidance.law import Decision
+
+    m = paper_model
+    g = dataclasses.replace(paper_case.guidance, law="tracker", axial_load_correction=2.0)
+    case = dataclasses.replace(paper_case, guidance=g)
+    v, r, mass = 1300.0, m.earth_radius + 17e3, 1.2e5  # on the 1 g arc
+    energy = float(m.specific_energy(v, r))
+    law = Guidance(m, case, _FakeManifold([(energy - 1.0, "axial_load")]))
+    law.flown(0.02)
+    d = Decision("axial_load", 0, 0.5, 0.0, eta_ab_plan=1.0)
+    law._update_axial_bias((v, 0.0, r, mass), d)
+    outputs = OutputModels(m)
+    flown = outputs.flown_axial_load(v, r, mass, 0.02, 0, 0.5, 0.0)
+    level_flown = outputs.evaluate("axial_load", r, energy, mass, 0, 0.5, 0.0).value
+    level_plan = outputs.evaluate("axial_load", r, energy, mass, 0, 1.0, 0.0).value
+    assert flown - level_plan < -0.1  # what the correction must not see
+    assert law.axial_bias == pytest.approx(0.05 * (flown - level_flown), rel=1e-9)
+    assert abs(law.axial_bias) < 0.005
+
+
 def test_tracker_switches_modes_forward_where_the_thrusts_are_equal(paper_case, paper_model):
     m = paper_model
     law = _tracker(paper_case, paper_model, [])

@@ -384,7 +384,10 @@ class Guidance:
         # the flown load: measured (accelerometers) with air data on, else the model's
         source = self.measured if self.measured is not None else self.outputs
         flown = source.flown_axial_load(v, r, m, self._alpha_flown, d.mode, d.eta_ab, d.eta_r)
-        level = self.outputs.evaluate("axial_load", r, energy, m, d.mode, d.planned_eta_ab,
+        # at the flown throttle, as the flown load: what the limit throttle takes off is not a
+        # model error to correct (at the law's throttle it would read as one, and raise the
+        # reference while q or Q is being throttled back)
+        level = self.outputs.evaluate("axial_load", r, energy, m, d.mode, d.eta_ab,
                                       d.eta_r).value
         w = min(1.0, self.case.guidance.update_period / tau)
         self.axial_bias += w * ((flown - level) - self.axial_bias)
