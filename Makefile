@@ -33,11 +33,11 @@ demo: $(STAMP)  ## the main job, short: the paper's optimum and its constraint t
 
 TEST_JOBS ?= 2
 
-test: $(STAMP)  ## the default test run (small cases) on TEST_JOBS pytest-xdist workers (docs/benchmarks.md; `pytest -p no:xdist` runs it serially)
-	$(BIN)/python -m pytest -q -n $(TEST_JOBS)
+test: $(STAMP)  ## the default test run (small cases) on TEST_JOBS pytest-xdist workers, the tests sharing a module fixture on one worker and the long ones first (tests/conftest.py, docs/benchmarks.md; `pytest -p no:xdist` runs it serially)
+	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadgroup --no-loadscope-reorder
 
 test-slow: $(STAMP)  ## also the full-size paper cases
-	$(BIN)/python -m pytest -q -n $(TEST_JOBS) -m "slow or not slow"
+	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadgroup --no-loadscope-reorder -m "slow or not slow"
 
 lint: $(STAMP)  ## ruff
 	$(BIN)/ruff check ssto_cli tests scripts benchmarks

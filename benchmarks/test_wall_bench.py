@@ -1,16 +1,19 @@
 """Wall time of the default test run: serially against pytest-xdist workers, interleaved.
 
-Usage: python benchmarks/test_wall_bench.py [--repeat 2] [--workers 2] [--tree DIR]
+Usage: python benchmarks/test_wall_bench.py [--repeat 2] [--workers 2] [--tree DIR ...]
+       [--modes serial,load,loadscope,loadgroup]
 
-Runs the default suite (``pytest -q``, the slow cases deselected as in ``make test``) with
-``-p no:xdist`` (serial, as ``make test`` ran before), with ``-n WORKERS`` (tests dealt out
-one by one, so a module's fixtures are built on each worker; as ``make test`` runs them now)
-and with ``-n WORKERS --dist loadscope`` (a module's tests on one worker), alternating,
+Runs the default suite (``pytest -q``, the slow cases deselected as in ``make test``) in each
+of the chosen modes: ``serial`` (``-p no:xdist``), ``load`` (``-n WORKERS``: tests dealt out
+one by one, so a module's fixtures are built on each worker), ``loadscope`` (``-n WORKERS
+--dist loadscope``: a module's tests on one worker) and ``loadgroup`` (``-n WORKERS --dist
+loadgroup --no-loadscope-reorder``, as ``make test`` runs now: the tests that share a module
+fixture on one worker, the long ones dealt out first, tests/conftest.py), alternating,
 --repeat times each, and prints the median wall time of each with the load average before
-and after. ``--tree`` runs the tests of another checkout of the project
-(put first on PYTHONPATH, so that its code, not the installed one, is what runs; the case
-subprocesses inherit it): a copy taken with ``git archive`` keeps the figures independent of
-edits made meanwhile.
+and after. ``--tree`` runs the tests of another checkout of the project (put first on
+PYTHONPATH, so that its code, not the installed one, is what runs; the case subprocesses
+inherit it): a copy taken with ``git archive`` keeps the figures independent of edits made
+meanwhile. Given more than once, the trees are run in turn (old and new side by side).
 """
 
 import argparse
@@ -38,28 +41,37 @@ def run(tree: Path, extra: list[str]) -> tuple[float, str]:
     return wall, f"exit {res.returncode}: {last}"
 
 
+MODES = {"serial": ["-p", "no:xdist"], "load": ["-n", "{w}"],
+         "loadscope": ["-n", "{w}", "--dist", "loadscope"],
+         "loadgroup": ["-n", "{w}", "--dist", "loadgroup", "--no-loadscope-reorder"]}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--workers", default="2")
-    ap.add_argument("--tree", type=Path, default=ROOT)
+    ap.add_argument("--tree", type=Path, action="append")
+    ap.add_argument("--modes", default="serial,load,loadscope")
     args = ap.parse_args()
-    configs = {"serial (-p no:xdist)": ["-p", "no:xdist"],
-               f"-n {args.workers}": ["-n", args.workers],
-               f"-n {args.workers} --dist loadscope": ["-n", args.workers, "--dist",
-                                                       "loadscope"]}
+    trees = [t.resolve() for t in (args.tree or [ROOT])]
+    configs = {}
+    for tree in trees:
+        for mode in args.modes.split(","):
+            name = f"{mode}" if len(trees) == 1 else f"{tree.name} {mode}"
+            configs[name] = (tree, [a.format(w=args.workers) for a in MODES[mode]])
     walls: dict[str, list[float]] = {k: [] for k in configs}
     print(f"load average before: {load()}", flush=True)
     for k in range(args.repeat):
-        for name, extra in configs.items():
-            wall, outcome = run(args.tree.resolve(), extra)
+        for name, (tree, extra) in configs.items():
+            wall, outcome = run(tree, extra)
             walls[name].append(wall)
             print(f"run {k + 1} {name}: {wall:.1f} s ({outcome}); load {load()}", flush=True)
     print(f"load average after: {load()}")
-    base = statistics.median(walls["serial (-p no:xdist)"])
+    base = statistics.median(next(iter(walls.values())))
+    first = next(iter(walls))
     for name, w in walls.items():
         m = statistics.median(w)
-        print(f"{name:28s} median {m:6.1f} s over {len(w)} runs  ({base / m:.2f}x serial)")
+        print(f"{name:32s} median {m:6.1f} s over {len(w)} runs  ({base / m:.2f}x {first})")
 
 
 if __name__ == "__main__":
