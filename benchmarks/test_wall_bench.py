@@ -13,7 +13,9 @@ fixture on one worker, the long ones dealt out first, tests/conftest.py), altern
 and after. ``--tree`` runs the tests of another checkout of the project (put first on
 PYTHONPATH, so that its code, not the installed one, is what runs; the case subprocesses
 inherit it): a copy taken with ``git archive`` keeps the figures independent of edits made
-meanwhile. Given more than once, the trees are run in turn (old and new side by side).
+meanwhile. Given more than once, the trees are run in turn (old and new side by side);
+``--tree DIR:MODES`` runs that tree in its own modes only (such as ``--tree old:load --tree
+new:loadgroup``, each commit as its ``make test`` ran it).
 """
 
 import argparse
@@ -50,13 +52,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--workers", default="2")
-    ap.add_argument("--tree", type=Path, action="append")
+    ap.add_argument("--tree", action="append")
     ap.add_argument("--modes", default="serial,load,loadscope")
     args = ap.parse_args()
-    trees = [t.resolve() for t in (args.tree or [ROOT])]
+    trees = []
+    for spec in args.tree or [str(ROOT)]:
+        where, _, modes = spec.partition(":")
+        trees.append((Path(where).resolve(), (modes or args.modes).split(",")))
     configs = {}
-    for tree in trees:
-        for mode in args.modes.split(","):
+    for tree, modes in trees:
+        for mode in modes:
             name = f"{mode}" if len(trees) == 1 else f"{tree.name} {mode}"
             configs[name] = (tree, [a.format(w=args.workers) for a in MODES[mode]])
     walls: dict[str, list[float]] = {k: [] for k in configs}
