@@ -390,3 +390,49 @@ def test_assembled_hessian_solves_alike_and_declines_the_compressed_form():
     assert sol.success and sol.objective == pytest.approx(ref.objective, rel=1e-9)
     with pytest.raises(ValueError, match="hessian"):
         ocp.SolverOptions(hessian="bfgs")
+
+
+def _bryson_denham_on(segments, transcription):
+    ell = 1.0 / 9.0
+    path = (ocp.PathConstraint("position", lambda x, u: x[0], upper=ell, scale=ell, units="m"),)
+    problem = ocp.Problem((_double_integrator(path=path, final_x=0.0, v0=1.0, vf=-1.0),),
+                          objective=lambda e: 0)
+    tr = ocp.TRANSCRIPTIONS[transcription]()
+    tp = ocp.transcribe(problem, tr, [ocp.uniform_mesh(segments)])
+    return problem, tr, tp
+
+
+@pytest.mark.parametrize("transcription", ALL)
+def test_carried_multipliers_are_the_solves_own_on_its_mesh(transcription):
+    from ssto_cli.ocp.multipliers import carried_multipliers
+
+    problem, tr, tp = _bryson_denham_on(12, transcription)
+    opts = ocp.SolverOptions()
+    sol = ocp.solve_nlp(tp, tp.initial_point([_line_guess([0, 1], [0, -1])]), opts)
+    assert sol.success
+    again = ocp.transcribe(problem, tr, [ocp.uniform_mesh(12)])
+    lam_g, lam_x = carried_multipliers(tp, sol.lam_g, sol.lam_x, again)
+    np.testing.assert_allclose(lam_g, sol.lam_g, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(lam_x, sol.lam_x, rtol=1e-12, atol=1e-14)
+    other, _, other_tp = _bryson_denham_on(12, transcription)
+    assert carried_multipliers(tp, sol.lam_g, sol.lam_x, other_tp) is None  # another problem
+
+
+@pytest.mark.parametrize("transcription", ALL)
+def test_a_pass_warm_started_with_carried_multipliers_reaches_the_same_optimum_sooner(
+    transcription,
+):
+    """On a mesh of every segment halved, from the coarse solve's states, controls and duals."""
+    from ssto_cli.ocp.multipliers import carried_multipliers
+
+    problem, tr, coarse = _bryson_denham_on(20, transcription)
+    opts = ocp.SolverOptions()
+    sol = ocp.solve_nlp(coarse, coarse.initial_point([_line_guess([0, 1], [0, -1])]), opts)
+    fine = ocp.transcribe(problem, tr, [ocp.uniform_mesh(40)])
+    z0 = fine.initial_point([ocp.PhaseGuess.from_phase_solution(sol.phases[0])])
+    cold = ocp.solve_nlp(fine, z0, opts)
+    warm = ocp.solve_nlp(fine, z0, opts, *carried_multipliers(coarse, sol.lam_g, sol.lam_x, fine))
+    assert cold.success and warm.success
+    assert warm.iterations < cold.iterations
+    assert warm.objective == pytest.approx(cold.objective, rel=1e-7)
+    np.testing.assert_allclose(warm.z, cold.z, atol=1e-5)

@@ -13,6 +13,7 @@ from ssto_cli.ocp.nlp import (
     solve_nlp,
     transcribe,
 )
+from ssto_cli.ocp.multipliers import carried_multipliers
 from ssto_cli.ocp.problem import Problem
 from ssto_cli.ocp.solution import Solution
 from ssto_cli.ocp.spikes import SPIKE_THRESHOLD, control_spikes, spike_segments, without_spikes
@@ -20,6 +21,16 @@ from ssto_cli.ocp.transcription import TRANSCRIPTIONS, Transcription
 from ssto_cli.ocp.verify import mesh_errors, segment_path_violations
 
 __all__ = ["uniform_mesh", "refine_mesh", "solve"]
+
+
+CARRY_BELOW = 10.0
+"""Default of :func:`solve`'s ``carry_multipliers``: a pass starts from the previous pass's
+multipliers (IPOPT warm-started) once that pass's mesh error is within ten times the
+tolerance. On the ascent (``paper-qaQ``) the passes there took 17-37 IPOPT iterations
+instead of 37-68 from the primal alone, to the same optimum; carried from the first passes,
+where the error is 25-50 times the tolerance, they saved nothing (74 and 80 iterations
+against 58 and 72) and kept the solve near the coarse mesh's optimum, another point of the
+nearly flat terminal arc (docs/benchmarks.md)."""
 
 
 def uniform_mesh(segments: int) -> np.ndarray:
@@ -131,6 +142,7 @@ def solve(
     warm: Solution | None = None,
     progress: Callable[[dict[str, float]], None] | None = None,
     spike_threshold: float | None = SPIKE_THRESHOLD,
+    carry_multipliers: float | None = CARRY_BELOW,
 ) -> Solution:
     """Solve an optimal-control problem by direct collocation with mesh refinement.
 
@@ -168,6 +180,13 @@ def solve(
         Smallest excursion of an isolated control spike, as a fraction of the control's
         span (:func:`ssto_cli.ocp.control_spikes`); the segments around a spike are refined
         as if their error were twice ``tolerance``. None turns the check off.
+    carry_multipliers
+        Once a pass's mesh error is within this multiple of ``tolerance``, the next pass
+        starts from its multipliers carried onto the refined mesh
+        (:func:`ssto_cli.ocp.multipliers.carried_multipliers`) as well as from its states
+        and controls, IPOPT warm-started; should that solve fail, the pass is solved again
+        from the states and controls alone. None: every pass starts from the states and
+        controls alone.
 
     Returns
     -------
@@ -217,16 +236,33 @@ def solve(
     current = list(guesses)
     sol: Solution | None = None
     kept: tuple[float, int, Solution] | None = None
+    previous: tuple[TranscribedProblem, Solution] | None = None
     for it in range(max_refinements + 1):
         tp = _transcription(problem, tr, meshes, options.map_threads)
+        carried = None
+        if previous is not None and carry_multipliers is not None and \
+                history[-1]["max_error"] <= carry_multipliers * tolerance:
+            old_tp, old = previous
+            if old.lam_g is not None and old.lam_x is not None:
+                carried = carried_multipliers(old_tp, old.lam_g, old.lam_x, tp)
         if it == 0 and warm is not None and warm.z is not None \
                 and _same_meshes(warm.meshes, meshes):
             sol = solve_nlp(tp, warm.z, options, warm.lam_g, warm.lam_x)
+        elif carried is not None:
+            sol = solve_nlp(tp, tp.initial_point(current), options, *carried)
+            if not sol.success:  # the warm start went astray: the pass again from the primal
+                first = sol
+                sol = solve_nlp(tp, tp.initial_point(current), options)
+                sol.iterations += first.iterations
+                sol.wall_time += first.wall_time
+                sol.solve_time += first.solve_time
+                sol.build_time += first.build_time
         else:
             sol = solve_nlp(tp, tp.initial_point(current), options)
         total_iter += sol.iterations
         total_wall += sol.wall_time
         total_build += sol.build_time
+        previous = (tp, sol)
         errors = [mesh_errors(ps) for ps in sol.phases]
         max_err = float(max(e.max() for e in errors))
         path_viol = [segment_path_violations(ps) for ps in sol.phases]
