@@ -514,10 +514,14 @@ def optimize(
         )
 
     c = loaded.case
-    guesses = meshes = None
+    guesses = meshes = warm_point = None
     if warm_start is not None:
         from ssto_cli.io.results import ResultFileError, read_result
-        from ssto_cli.optimal.optimize import warm_start_guesses, warm_start_meshes
+        from ssto_cli.optimal.optimize import (
+            warm_start_guesses,
+            warm_start_meshes,
+            warm_start_point,
+        )
 
         try:
             start = read_result(warm_start)
@@ -528,8 +532,9 @@ def optimize(
             guesses = warm_start_guesses(arrays, len(c.vehicle.engine.modes))
             digest = str(getattr(loaded, "digest", ""))
             if digest and start.case is not None and start.case.digest == digest:
-                # the same case: start on the mesh its solve ended on
+                # the same case: start on the mesh its solve ended on, from its NLP point
                 meshes = warm_start_meshes(arrays, len(c.vehicle.engine.modes))
+                warm_point = warm_start_point(start.groups) if meshes is not None else None
         except ResultFileError as exc:
             fail(f"--warm-start: {exc}")
         except ValueError as exc:
@@ -538,7 +543,8 @@ def optimize(
     info(f"optimize {case}: {len(c.vehicle.engine.modes)} phases, "
          f"{c.numerics.mesh_nodes} nodes, tolerance {c.numerics.tolerance:g}", quiet=quiet)
     result = optimize_result(c, record=CaseRecord.from_loaded(loaded), guesses=guesses,
-                             meshes=meshes, warm_start=str(warm_start or ""), progress=progress)
+                             meshes=meshes, warm_start=str(warm_start or ""),
+                             warm_point=warm_point, progress=progress)
     _finish_run(result, out, loaded, plot_dir, c.name,
                 f"Full-order optimum: {c.name}", quiet)
 

@@ -1,5 +1,6 @@
 """`ssto optimize` end to end on small cases, and the ascent problem's own checks."""
 
+import dataclasses
 import re
 from pathlib import Path
 
@@ -140,10 +141,23 @@ def test_warm_start_on_the_same_case_begins_on_its_converged_mesh(quick_result, 
     assert run.exit_code == 0, run.output
     warm = read_result(warm_out)
     # the first pass on the cold run's last mesh (refined further only where the cold run
-    # stopped short of the between-node tolerance), from its trajectory: few iterations
+    # stopped short of the between-node tolerance), from its NLP point and multipliers:
+    # IPOPT starts at the optimum
     history = warm.groups["mesh_history"]
     assert history["nodes"].values[0] == cold.summary["mesh_nodes"].value
-    assert history["iterations"].values[0] < 0.5 * cold.summary["ipopt_iterations"].value
+    assert history["iterations"].values[0] <= 1
+    assert cold.groups["nlp_variables"]["z"].values.size == \
+        cold.groups["nlp_variables"]["lam_x"].values.size
+    # without the NLP point (a file of an earlier version), from the trajectory alone
+    from ssto_cli.io.results import write_result
+
+    bare = dataclasses.replace(cold, groups={"mesh_history": cold.groups["mesh_history"]})
+    write_result(tmp_path / "bare.h5", bare)
+    run = runner.invoke(app, ["optimize", str(QUICK), "--warm-start", str(tmp_path / "bare.h5"),
+                              "--out", str(tmp_path / "from-bare.h5"), "-q"])
+    assert run.exit_code == 0, run.output
+    first = read_result(tmp_path / "from-bare.h5").groups["mesh_history"]["iterations"].values[0]
+    assert 1 < first < 0.5 * cold.summary["ipopt_iterations"].value
     assert warm.summary["fuel_to_mach21_kg"].value == pytest.approx(
         cold.summary["fuel_to_mach21_kg"].value, rel=1e-3)
 

@@ -245,7 +245,7 @@ def solve(
             old_tp, old = previous
             if old.lam_g is not None and old.lam_x is not None:
                 carried = carried_multipliers(old_tp, old.lam_g, old.lam_x, tp)
-        if it == 0 and warm is not None and warm.z is not None \
+        if it == 0 and warm is not None and _fits(warm, tp) \
                 and _same_meshes(warm.meshes, meshes):
             sol = solve_nlp(tp, warm.z, options, warm.lam_g, warm.lam_x)
         elif carried is not None:
@@ -376,6 +376,13 @@ def _transcription(
     tp = transcribe(problem, tr, meshes, threads)
     _LAST[:] = [(problem, type(tr), [np.array(x) for x in meshes], threads, tp)]
     return tp
+
+
+def _fits(warm: Solution, tp: TranscribedProblem) -> bool:
+    """Whether ``warm`` has a point and multipliers of the sizes of ``tp``'s NLP."""
+    return (warm.z is not None and warm.lam_g is not None and warm.lam_x is not None
+            and warm.z.size == tp.lbz.size == warm.lam_x.size
+            and warm.lam_g.size == tp.lbg.size)
 
 
 def _same_meshes(a: Sequence[np.ndarray], b: Sequence[np.ndarray]) -> bool:

@@ -32,9 +32,11 @@ __all__ = [
     "PATH_TOLERANCE",
     "STATE_TOLERANCE",
     "initial_meshes",
+    "nlp_point_groups",
     "run_optimize",
     "warm_start_guesses",
     "warm_start_meshes",
+    "warm_start_point",
     "verification_tolerances",
 ]
 
@@ -259,6 +261,37 @@ def warm_start_meshes(arrays: dict[str, np.ndarray], n_phases: int) -> list[np.n
     return meshes
 
 
+NLP_GROUPS = {"nlp_variables": ("z", "lam_x"), "nlp_constraints": ("lam_g",)}
+"""Result groups holding the solve's NLP point (scaled variables) and its multipliers."""
+
+
+def nlp_point_groups(sol: ocp.Solution) -> dict[str, dict[str, Any]]:
+    """The groups of :data:`NLP_GROUPS` for a result file, empty when ``sol`` has no point.
+
+    A later ``--warm-start`` from the result on the same case and mesh gives them to IPOPT
+    (:func:`warm_start_point`), which then starts at the optimum instead of re-discovering
+    its multipliers from the trajectory alone.
+    """
+    from ssto_cli.results.record import Series
+
+    if sol.z is None or sol.lam_g is None or sol.lam_x is None:
+        return {}
+    what = {"z": "the NLP's variables, scaled (states, controls and duration per phase)",
+            "lam_x": "IPOPT's multipliers of the variables' bounds",
+            "lam_g": "IPOPT's multipliers of the constraints"}
+    return {group: {k: Series(np.asarray(getattr(sol, k), float), "1", what[k]) for k in keys}
+            for group, keys in NLP_GROUPS.items()}
+
+
+def warm_start_point(groups: dict[str, dict[str, Any]]) -> dict[str, np.ndarray] | None:
+    """The NLP point and multipliers of a result (:func:`nlp_point_groups`), or None."""
+    try:
+        return {k: np.asarray(groups[g][k].values, float)
+                for g, keys in NLP_GROUPS.items() for k in keys}
+    except KeyError:
+        return None
+
+
 def run_optimize(
     case: Case,
     *,
@@ -280,7 +313,8 @@ def run_optimize(
         First meshes (normalized node times per phase), e.g. :func:`warm_start_meshes`;
         default :func:`initial_meshes`.
     warm
-        A solution of the same problem on the first mesh, to warm-start IPOPT from.
+        A solution of the same problem on the first mesh, to warm-start IPOPT from (its
+        point and multipliers; ``guesses`` is the start should they not fit the NLP).
     progress
         Called after each mesh pass.
     print_level

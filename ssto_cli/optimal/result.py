@@ -20,7 +20,12 @@ import numpy as np
 
 from ssto_cli import ocp
 from ssto_cli.model.case import Case
-from ssto_cli.optimal.optimize import InfeasibleCase, OptimizeOutcome, run_optimize
+from ssto_cli.optimal.optimize import (
+    InfeasibleCase,
+    OptimizeOutcome,
+    nlp_point_groups,
+    run_optimize,
+)
 from ssto_cli.results.figures import constraint_sequence, trajectory_key_figures
 from ssto_cli.results.quantities import MESH_HISTORY, figure, series
 from ssto_cli.results.record import CaseRecord, Result, Series, Stopwatch, SummaryValue
@@ -35,6 +40,7 @@ def optimize_result(
     guesses: list[ocp.PhaseGuess] | None = None,
     meshes: list[np.ndarray] | None = None,
     warm_start: str = "",
+    warm_point: dict[str, np.ndarray] | None = None,
     progress: Callable[[dict[str, float]], None] | None = None,
 ) -> Result:
     """Solve the minimum-fuel ascent of ``case``; its result as ``ssto optimize`` writes it.
@@ -53,6 +59,9 @@ def optimize_result(
         case's first meshes.
     warm_start
         The file ``guesses`` came from, recorded in the summary.
+    warm_point
+        The NLP point and multipliers of a solve of this same case on ``meshes``
+        (:func:`ssto_cli.optimal.optimize.warm_start_point`): IPOPT starts from them.
     progress
         Called after each mesh pass (:func:`ssto_cli.optimal.optimize.run_optimize`).
 
@@ -64,7 +73,15 @@ def optimize_result(
     """
     clock = Stopwatch()
     try:
-        outcome = run_optimize(case, guesses=guesses, meshes=meshes, progress=progress)
+        warm = None
+        if warm_point is not None and meshes is not None:
+            warm = ocp.Solution(phases=[], success=True, status="", message="",
+                                objective=float("nan"), iterations=0, wall_time=0.0,
+                                meshes=[np.asarray(m, float) for m in meshes],
+                                z=warm_point["z"], lam_g=warm_point["lam_g"],
+                                lam_x=warm_point["lam_x"])
+        outcome = run_optimize(case, guesses=guesses, meshes=meshes, warm=warm,
+                               progress=progress)
     except InfeasibleCase as exc:
         return Result("optimize", False, str(exc), {}, {}, record, clock.provenance(),
                       status="Infeasible_Initial_State")
@@ -109,5 +126,5 @@ def outcome_result(outcome: OptimizeOutcome, case: Case, *, record: CaseRecord |
     return Result(
         "optimize", outcome.success, outcome.message, arrays, summary, record,
         clock.provenance(extra=outcome.options), status=sol.status,
-        groups={"mesh_history": history},
+        groups={"mesh_history": history, **nlp_point_groups(sol)},
     )
