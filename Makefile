@@ -14,9 +14,15 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m compileall -q ssto_cli
 	@touch $(STAMP)
 
-install: $(STAMP)  ## create .venv and install ssto-cli with its test tools
+# An editable install compiles nothing, and where PYTHONDONTWRITEBYTECODE is set no import
+# writes the bytecode either: every command would compile the package again (about 0.1 s for
+# `ssto_cli.ocp` alone, docs/benchmarks.md). compileall writes it, as a wheel's install does;
+# it skips the files whose bytecode is current.
+install: $(STAMP)  ## create .venv and install ssto-cli with its test tools (and its bytecode)
+	$(BIN)/python -m compileall -q ssto_cli
 
 demo: $(STAMP)  ## the main job, short: the paper's optimum and its constraint tracker compared, into runs/demo (~45 s, and ~40 s for the optima of the two other constraint sets)
 	@mkdir -p runs/demo/constraint-sets
