@@ -6,6 +6,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from ssto_cli.ocp.multipliers import carried_multipliers
 from ssto_cli.ocp.nlp import (
     PhaseGuess,
     SolverOptions,
@@ -13,7 +14,6 @@ from ssto_cli.ocp.nlp import (
     solve_nlp,
     transcribe,
 )
-from ssto_cli.ocp.multipliers import carried_multipliers
 from ssto_cli.ocp.problem import Problem
 from ssto_cli.ocp.solution import Solution
 from ssto_cli.ocp.spikes import SPIKE_THRESHOLD, control_spikes, spike_segments, without_spikes
@@ -245,7 +245,7 @@ def solve(
             old_tp, old = previous
             if old.lam_g is not None and old.lam_x is not None:
                 carried = carried_multipliers(old_tp, old.lam_g, old.lam_x, tp)
-        if it == 0 and warm is not None and _fits(warm, tp) \
+        if it == 0 and warm is not None and warm.z is not None and _fits(warm, tp) \
                 and _same_meshes(warm.meshes, meshes):
             sol = solve_nlp(tp, warm.z, options, warm.lam_g, warm.lam_x)
         elif carried is not None:
