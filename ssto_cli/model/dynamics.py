@@ -123,8 +123,15 @@ class AscentModel:
     def flight_condition(self, speed: Any, radius: Any) -> FlightCondition:
         """Altitude, density, speed of sound, Mach number and dynamic pressure (Eq. 5)."""
         h = radius - self.earth_radius
-        rho = self.atmosphere.density(h)
-        a = self.atmosphere.speed_of_sound(h)
+        # numpy: one spline evaluation for both, the same values. Looked up on the class: a
+        # wrapper that delegates its other attributes (a dispersed atmosphere) must not
+        # reach its base's joint look-up past its own density.
+        if (isinstance(h, np.ndarray) and h.ndim == 1
+                and hasattr(type(self.atmosphere), "density_and_speed_of_sound")):
+            rho, a = self.atmosphere.density_and_speed_of_sound(h)
+        else:
+            rho = self.atmosphere.density(h)
+            a = self.atmosphere.speed_of_sound(h)
         return FlightCondition(h, rho, a, speed / a, 0.5 * rho * speed**2)
 
     def forces(

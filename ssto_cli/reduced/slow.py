@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -78,8 +79,22 @@ class SlowControl:
 
 
 _OUTPUTS = ("objective", "alpha", "axial_load", "normal_load", "reach", "lift", "drag",
-            "thrust", "mass_flow")
+            "thrust", "mass_flow", "isp_ab")
 """Rows of the compiled Eq. (21) evaluation, in order."""
+
+
+def _raw_decks(model: AscentModel) -> Any:
+    """The engine when the compiled Eq. (21) takes its decks' raw spline values, else None.
+
+    So for an engine with ``raw_deck_values`` and ``deck_from_raw`` (the
+    :class:`TabulatedEngine`) that flies in the model's atmosphere: the arithmetic from the
+    splines to T_max_ab and Isp_ab is then compiled with Eq. (21), the same operations.
+    """
+    engine = model.vehicle.engine
+    cls = type(engine)  # on the class: not through a wrapper that delegates (a dispersion)
+    raw = (hasattr(cls, "raw_deck_values") and hasattr(cls, "deck_from_raw")
+           and getattr(engine, "atmosphere", None) is model.atmosphere)
+    return engine if raw else None
 
 _COMPILED: dict[int, tuple[AscentModel, Vectorized]] = {}
 
@@ -87,8 +102,11 @@ _COMPILED: dict[int, tuple[AscentModel, Vectorized]] = {}
 def _compiled_objective(model: AscentModel) -> Vectorized:
     """Eq. (21) at level flight from a flight condition and the engine's deck values.
 
-    Inputs (M, q, V, T_max_ab, Isp_ab, L_o, m, eta_ab, eta_r), one value each per point; rows
-    :data:`_OUTPUTS`. The model's own expressions (Eq. 2 thrust and flow, the level-flight
+    Inputs (M, q, V, D_1, D_2, rho, a, L_o, m, eta_ab, eta_r), one value each per point;
+    rows :data:`_OUTPUTS`. With :func:`_raw_decks` D_1 and D_2 are the engine decks' raw C_T
+    and Isp spline values, turned into T_max_ab and Isp_ab by the engine's own
+    ``deck_from_raw`` (on rho and a); otherwise they are T_max_ab and Isp_ab themselves (rho
+    and a unused). The model's own expressions (Eq. 2 thrust and flow, the level-flight
     solve, the aerodynamic forces, Eq. 6 loads), compiled once per model: the numpy part of a
     grid is the spline look-ups (atmosphere, engine deck), one call each for the grid.
     """
@@ -96,8 +114,11 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     hit = _COMPILED.get(key)
     if hit is not None and hit[0] is model:
         return hit[1]
-    names = ("M", "q", "V", "T_max_ab", "Isp_ab", "L_o", "m", "eta_ab", "eta_r")
-    mach, q, v, t_max, isp, need, mass, eta_ab, eta_r = (ca.SX.sym(n) for n in names)
+    names = ("M", "q", "V", "D_1", "D_2", "rho", "a", "L_o", "m", "eta_ab", "eta_r")
+    symbols = [ca.SX.sym(n) for n in names]
+    mach, q, v, d_1, d_2, rho, a, need, mass, eta_ab, eta_r = symbols
+    engine = _raw_decks(model)
+    t_max, isp = (d_1, d_2) if engine is None else engine.deck_from_raw(d_1, d_2, mach, rho, a)
     rocket = model.vehicle.rocket
     aero = model.vehicle.aero
     fc = FlightCondition(0.0, 0.0, 0.0, mach, q)  # the forces need M and q only
@@ -110,12 +131,11 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     j = v * (thrust * ca.cos(alpha) - drag) / (mass * mdot)
     axial, normal = model.load_factors(thrust, lift, drag, alpha, mass)
     reach = ca.fabs(lift + thrust * ca.sin(alpha) - need) <= 1e-3 * ca.fabs(need) + 1.0
-    out = ca.vertcat(j, alpha, axial, normal, reach, lift, drag, thrust, mdot)
+    out = ca.vertcat(j, alpha, axial, normal, reach, lift, drag, thrust, mdot, isp)
     from ssto_cli.reduced.cache import native_directory  # (cache imports this module)
 
-    fn = Vectorized.from_expressions(
-        "slow_objective", [mach, q, v, t_max, isp, need, mass, eta_ab, eta_r], [out],
-        native_directory=native_directory())
+    fn = Vectorized.from_expressions("slow_objective", symbols, [out],
+                                     native_directory=native_directory())
     if len(_COMPILED) >= 8:
         _COMPILED.clear()
     _COMPILED[key] = (model, fn)
@@ -147,7 +167,9 @@ class _Air:
 
     The speed V(E, r), the lift of level flight (Eq. 10b), the flight condition and the
     heating (numpy splines, one call for all points), and the engine's deck values of every
-    mode (one evaluation) at the points where the dynamic-pressure and heating limits hold
+    mode (one evaluation; the raw spline values with :func:`_raw_decks`, T_max_ab and Isp_ab
+    otherwise, rows (2 x modes, columns)) at the points where the dynamic-pressure and
+    heating limits hold
     (both known from the atmosphere alone: elsewhere a point is infeasible whatever the
     engine does), or at every point with ``every_point``. The settings of one slow state
     share it (:class:`_Points` takes rows of it).
@@ -176,9 +198,12 @@ class _Air:
         self.evaluated[sel] = True
         self.column = np.zeros(h.size, int)  # a point's column of the deck values
         self.column[sel] = np.arange(sel.size)
-        self.t_modes = self.isp_modes = np.zeros((0, 0))
+        self.modes = len(model.vehicle.engine.modes)
+        self.decks = np.zeros((0, 0))
         if sel.size:
-            self.t_modes, self.isp_modes = _deck_values(model, fc, sel)
+            engine = _raw_decks(model)
+            self.decks = (np.concatenate(_deck_values(model, fc, sel)) if engine is None
+                          else engine.raw_deck_values(fc.mach[sel], fc.altitude[sel]))
 
 
 class _Points:
@@ -197,16 +222,14 @@ class _Points:
     def __init__(self, model: AscentModel, constraints: Constraints, air: _Air,
                  row: np.ndarray | None, eta_ab: np.ndarray, eta_r: np.ndarray,
                  mode: np.ndarray) -> None:
-        fc = air.fc
         n = air.h.size if row is None else row.size
+        self.air, self.row = air, row
 
         def of(values: np.ndarray) -> np.ndarray:
             return values if row is None else values[row]
 
-        table = np.zeros((len(_OUTPUTS) + 1, n))  # the outputs and Isp_ab, rows
-        cols = dict(zip((*_OUTPUTS, "isp_ab"), table, strict=True))
-        cols.update(altitude=of(air.h), speed=of(air.v), mach=of(fc.mach),
-                    dynamic_pressure=of(fc.dynamic_pressure), heating=of(air.heating))
+        table = np.zeros((len(_OUTPUTS), n))
+        cols = dict(zip(_OUTPUTS, table, strict=True))
         evaluated = of(air.evaluated)
         sel = np.flatnonzero(evaluated)
         if sel.size:
@@ -217,13 +240,13 @@ class _Points:
             pick[:sel.size] = sel
             pick[sel.size:] = sel[0]
             column = air.column[at]
-            t_max = air.t_modes[mode[pick], column]
-            isp = air.isp_modes[mode[pick], column]
-            rows = _compiled_objective(model)(fc.mach[at], fc.dynamic_pressure[at], air.v[at],
-                                              t_max, isp, air.need[at], air.mass[at],
-                                              eta_ab[pick], eta_r[pick])
-            table[:-1, sel] = rows[:, :sel.size]
-            table[-1, sel] = isp[:sel.size]
+            m = mode[pick]
+            fc = air.fc
+            rows = _compiled_objective(model)(
+                fc.mach[at], fc.dynamic_pressure[at], air.v[at], air.decks[m, column],
+                air.decks[air.modes + m, column], fc.density[at], fc.speed_of_sound[at],
+                air.need[at], air.mass[at], eta_ab[pick], eta_r[pick])
+            table[:, sel] = rows[:, :sel.size]
         c = constraints
         ok = of(air.ok) & evaluated & (cols["reach"] > 0.5) & np.isfinite(
             cols["objective"]) & (cols["mass_flow"] > 0)
@@ -232,6 +255,20 @@ class _Points:
         if c.normal_load.enabled:
             ok &= np.abs(cols["normal_load"]) <= c.normal_load.limit
         self.cols, self.ok = cols, ok
+
+    def flight_at(self, i: int) -> dict[str, float]:
+        """The flight at point ``i`` (:attr:`SlowControl.flight`, with the altitude).
+
+        The outputs, then the altitude, speed, Mach number, dynamic pressure and heating.
+        """
+        air = self.air
+        j = i if self.row is None else int(self.row[i])
+        flight = {key: float(v[i]) for key, v in self.cols.items()}
+        flight.update(altitude=float(air.h[j]), speed=float(air.v[j]),
+                      mach=float(air.fc.mach[j]),
+                      dynamic_pressure=float(air.fc.dynamic_pressure[j]),
+                      heating=float(air.heating[j]))
+        return flight
 
 
 def objective_grid(
@@ -405,8 +442,7 @@ def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[
         if bounds[i] == bounds[i + 1]:
             continue
         w = bounds[i] + int(np.argmax(j_best[bounds[i]:bounds[i + 1]]))
-        cols, at_w = rounds[where_round[w]].cols, where_at[w]
-        flight = {key: float(v[at_w]) for key, v in cols.items()}
+        flight = rounds[where_round[w]].flight_at(int(where_at[w]))
         out[i] = SlowControl(flight.pop("altitude"), flight["alpha"], *s.setting,
                              float(j_best[w]), "", flight)
     return out
