@@ -1,6 +1,7 @@
 """`ssto optimize` cold and warm: this source tree against an earlier one, run alternately.
 
 Usage: python benchmarks/optimize_versions_bench.py OLD_TREE [--case paper-qaQ] [--repeat 3]
+       [--from RESULT.h5]
 
 OLD_TREE is an unpacked earlier version of the repository (``git archive REV | tar -x -C
 DIR``), run with the same Python through PYTHONPATH. For each tree, alternately, --repeat
@@ -9,9 +10,11 @@ the multi-start, refinement, verification, the result file); the whole process `
 configs/CASE.yaml --warm-start COLD.h5`` started from that cold result (``--warm-start``); and
 in one process a cold ``run_optimize`` followed by the warm one on its converged mesh (IPOPT
 warm-started with the cold optimum's primal and dual values; the figure docs/benchmarks.md
-calls warm). Prints each run, the medians of the wall and the CPU times (user + system of the
-process; under load the wall time is mostly waiting for a core), the ratios (this / earlier,
-and warm-start / cold within each tree), the fuel to M 21 of each run, and the load average
+calls warm). With ``--from RESULT.h5`` (a result of the case, e.g. of an earlier cold run)
+only the ``--warm-start`` process is timed, both trees starting from that result. Prints
+each run, the medians of the wall and the CPU times (user + system of the process; under
+load the wall time is mostly waiting for a core), the ratios (this / earlier, and
+warm-start / cold within each tree), the fuel to M 21 of each run, and the load average
 before and after.
 """
 
@@ -78,13 +81,46 @@ def warm(tree: Path, case: str) -> float:
     return float(res.stdout.split()[0])
 
 
+def warm_start_only(trees: dict[str, Path], case: str, start: Path, repeat: int) -> None:
+    """Only the whole ``--warm-start`` process from ``start``, the trees alternately."""
+    rows: dict[str, dict[str, list[float]]] = {k: {"wall": [], "cpu": [], "fuel": []}
+                                               for k in trees}
+    print(f"{_load()}; starting from {start}, fuel to M 21 {_fuel(NEW, start):.4f} kg",
+          flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeat):
+            for name, tree in trees.items():
+                wall, cpu, fuel = cold(tree, case, Path(tmp) / f"{name}{i}.h5",
+                                       "--warm-start", str(start))
+                for k, v in zip(("wall", "cpu", "fuel"), (wall, cpu, fuel), strict=True):
+                    rows[name][k].append(v)
+                print(f"{name}: --warm-start {wall:.2f} s ({cpu:.2f} s CPU), fuel {fuel:.4f} kg; "
+                      f"{_load()}", flush=True)
+    print(f"\nmedians of {repeat}, case {case}")
+    print("| tree | --warm-start, whole process (s) | --warm-start CPU (s) | fuel to M 21 (kg) |")
+    print("|---|---|---|---|")
+    med = {n: {k: statistics.median(v) for k, v in r.items()} for n, r in rows.items()}
+    for name, m in med.items():
+        runs = ", ".join(f"{c:.2f}" for c in rows[name]["cpu"])
+        print(f"| {name} | {m['wall']:.2f} | {m['cpu']:.2f} ({runs}) | "
+              f"{rows[name]['fuel'][0]:.4f} |")
+    a, b = med["earlier"], med["this"]
+    print(f"this / earlier: --warm-start {b['wall'] / a['wall']:.3f} (CPU "
+          f"{b['cpu'] / a['cpu']:.3f}); {_load()}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("old", type=Path)
     ap.add_argument("--case", default="paper-qaQ")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--from", dest="start", type=Path, default=None,
+                    help="time only --warm-start from this result")
     args = ap.parse_args()
     trees = {"earlier": args.old.resolve(), "this": NEW}
+    if args.start is not None:
+        warm_start_only(trees, args.case, args.start.resolve(), args.repeat)
+        return
     keys = ("cold", "warm_start", "warm", "fuel", "fuel_warm_start", "cold_cpu", "warm_start_cpu")
     rows: dict[str, dict[str, list[float]]] = {k: {c: [] for c in keys} for k in trees}
     print(_load(), flush=True)

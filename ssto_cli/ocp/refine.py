@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -127,6 +128,28 @@ def _parts(
     return parts
 
 
+def _solve_warm(tp: TranscribedProblem, warm: Solution, options: SolverOptions) -> Solution:
+    """IPOPT from an earlier solve's point and multipliers on the same mesh.
+
+    First a check with no iteration allowed, built without the exact Hessian of the
+    Lagrangian (IPOPT's ``limited-memory`` approximation, which iteration 0's convergence
+    test does not use): at the optimum already, IPOPT converges at iteration 0 on the same
+    point and multipliers as the full solver would, without the cost of CasADi's Hessian.
+    Otherwise the full solve from the same point, its times including the check's.
+    """
+    assert warm.z is not None
+    check = replace(options, max_iterations=0, hessian="exact",
+                    extra={**options.extra, "hessian_approximation": "limited-memory"})
+    first = solve_nlp(tp, warm.z, check, warm.lam_g, warm.lam_x)
+    if first.success and first.iterations == 0:
+        return first
+    sol = solve_nlp(tp, warm.z, options, warm.lam_g, warm.lam_x)
+    sol.wall_time += first.wall_time
+    sol.solve_time += first.solve_time
+    sol.build_time += first.build_time
+    return sol
+
+
 def solve(
     problem: Problem,
     guesses: Sequence[PhaseGuess],
@@ -247,7 +270,7 @@ def solve(
                 carried = carried_multipliers(old_tp, old.lam_g, old.lam_x, tp)
         if it == 0 and warm is not None and warm.z is not None and _fits(warm, tp) \
                 and _same_meshes(warm.meshes, meshes):
-            sol = solve_nlp(tp, warm.z, options, warm.lam_g, warm.lam_x)
+            sol = _solve_warm(tp, warm, options)
         elif carried is not None:
             sol = solve_nlp(tp, tp.initial_point(current), options, *carried)
             if not sol.success:  # the warm start went astray: the pass again from the primal
