@@ -45,10 +45,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
 from typing import NamedTuple
 
 import casadi as ca
-import numpy as np
 
 from ssto_cli.model.case import ControllerGains
 from ssto_cli.model.dynamics import AscentModel
@@ -139,15 +139,21 @@ class OutputModels:
     ----------
     model
         The equations of motion; its atmosphere and vehicle give the outputs.
+    native_directory
+        Where the functions are compiled to machine code and kept
+        (:func:`ssto_cli.numerics.compiled.native`; the guidance's own model, the same in
+        every flight of a case); None: CasADi's virtual machine (a flown model drawn per
+        flight, for which a compilation would cost more than it saves).
     """
 
-    def __init__(self, model: AscentModel) -> None:
+    def __init__(self, model: AscentModel, native_directory: Path | None = None) -> None:
         self.model = model
+        self.native_directory = native_directory
         self._axial: dict[int, Compiled] = {}
         self._flown_axial: dict[int, Compiled] = {}
         self._forces: dict[int, Compiled] = {}
         self._last: dict[str, tuple[tuple, OutputDerivatives]] = {}
-        self._atmosphere_memo: tuple[tuple[float, float], np.ndarray] | None = None
+        self._atmosphere_memo: tuple[tuple[float, float], tuple[float, ...]] | None = None
 
     @cached_property
     def _atmosphere_outputs(self) -> Compiled:
@@ -167,7 +173,8 @@ class OutputModels:
         g = -0.5 * beta - 1.5 * mu / (r**2 * w)  # d ln(Q)/dr
         dg = -0.5 * dbeta + 3.0 * mu / (r**3 * w) - 1.5 * mu**2 / (r**4 * w**2)
         out = ca.vertcat(q, q1, q2, heat, heat * g, heat * (g**2 + dg))
-        return Compiled.from_expressions("atmosphere_outputs", [r, e], [out])
+        return Compiled.from_expressions("atmosphere_outputs", [r, e], [out],
+                                         native_directory=self.native_directory)
 
     def _axial_function(self, mode: int) -> Compiled:
         if mode not in self._axial:
@@ -206,7 +213,7 @@ class OutputModels:
         a_k = m.alpha_for_normal_force(fc, thrust, m.level_flight_lift(e, mass, r))
         outs = ca.substitute(ca.vertcat(a_l, h1, h2, alpha, f), alpha, a_k)
         return Compiled.from_expressions(f"level_axial_load_{mode}", [r, e, mass, eta], [outs],
-                                         cse=True)
+                                         cse=True, native_directory=self.native_directory)
 
     def _flown_axial_function(self, mode: int) -> Compiled:
         if mode not in self._flown_axial:
@@ -218,15 +225,15 @@ class OutputModels:
             lift, drag = m.aerodynamic_forces(fc, alpha)
             axial, _ = m.load_factors(thrust, lift, drag, alpha, mass)
             self._flown_axial[mode] = Compiled.from_expressions(
-                f"axial_load_{mode}", [v, r, mass, alpha, eta], [axial])
+                f"axial_load_{mode}", [v, r, mass, alpha, eta], [axial],
+                native_directory=self.native_directory)
         return self._flown_axial[mode]
 
     def flown_axial_load(self, speed: float, radius: float, mass: float, alpha: float,
                          mode: int, eta_ab: float = 1.0, eta_r: float = 0.0) -> float:
         """The axial load factor of Eq. (6a) at a state and angle of attack, g0."""
-        out = self._flown_axial_function(mode).first(speed, radius, mass, alpha,
-                                                      (eta_ab, eta_r))
-        return float(out[0])
+        return self._flown_axial_function(mode).call(speed, radius, mass, alpha, eta_ab,
+                                                     eta_r)[0]
 
     @cached_property
     def _max_thrusts(self) -> Compiled:
@@ -236,7 +243,8 @@ class OutputModels:
         engine = m.vehicle.engine
         out = ca.vertcat(*[engine.max_thrust(fc.mach, fc.altitude, k)
                            for k in range(len(engine.modes))])
-        return Compiled.from_expressions("max_thrusts", [v, r], [out])
+        return Compiled.from_expressions("max_thrusts", [v, r], [out],
+                                         native_directory=self.native_directory)
 
     def _forces_function(self, mode: int) -> Compiled:
         if mode not in self._forces:
@@ -248,18 +256,18 @@ class OutputModels:
             beta = m.atmosphere.inverse_scale_height(fc.altitude)
             self._forces[mode] = Compiled.from_expressions(
                 f"forces_{mode}", [v, r, alpha], [ca.vertcat(lift, drag, t_max, beta)],
-                cse=True)
+                cse=True, native_directory=self.native_directory)
         return self._forces[mode]
 
     def forces(self, speed: float, radius: float, alpha: float, mode: int
                ) -> tuple[float, float, float, float]:
         """(L, D, the air-breather's maximum thrust, beta = -d ln(rho)/dh) at a state."""
-        out = self._forces_function(mode).first(speed, radius, alpha)
-        return float(out[0]), float(out[1]), float(out[2]), float(out[3])
+        lift, drag, t_max, beta = self._forces_function(mode).call(speed, radius, alpha)
+        return lift, drag, t_max, beta
 
     def max_thrusts(self, speed: float, radius: float) -> list[float]:
         """Maximum air-breathing thrust of each engine mode at (V, r), N."""
-        return [float(x) for x in self._max_thrusts.first(speed, radius)]
+        return list(self._max_thrusts.call(speed, radius))
 
     def evaluate(self, name: str, radius: float, energy: float, mass: float, mode: int = 0,
                  eta_ab: float = 1.0, eta_r: float = 0.0) -> OutputDerivatives:
@@ -285,13 +293,13 @@ class OutputModels:
             memo = self._atmosphere_memo
             if memo is None or memo[0] != (radius, energy):
                 memo = self._atmosphere_memo = ((radius, energy),
-                                                self._atmosphere_outputs.first(radius, energy))
+                                                self._atmosphere_outputs.call(radius, energy))
             v = memo[1]
             j = 0 if name == "dynamic_pressure" else 3
-            return OutputDerivatives(float(v[j]), float(v[j + 1]), float(v[j + 2]))
+            return OutputDerivatives(v[j], v[j + 1], v[j + 2])
         if name == "axial_load":
-            v = self._axial_function(mode).first(radius, energy, mass, (eta_ab, eta_r))
-            return OutputDerivatives(float(v[0]), float(v[1]), float(v[2]))
+            v = self._axial_function(mode).call(radius, energy, mass, eta_ab, eta_r)
+            return OutputDerivatives(v[0], v[1], v[2])
         raise ValueError(f"unknown distinguished output {name!r}; expected one of {OUTPUTS}")
 
 
@@ -333,12 +341,14 @@ class LiftInverter:
 
     Newton's method from the middle of the aerodynamic range (the model's solver of the
     normal-force condition, ``AscentModel.alpha_for_normal_force``), compiled per engine mode
-    (the thrust is the held throttles' at the current flight condition); the caller clips
-    the result to the case's alpha limits and reports saturation.
+    (the thrust is the held throttles' at the current flight condition), to machine code in
+    ``native_directory`` if given; the caller clips the result to the case's alpha limits
+    and reports saturation.
     """
 
-    def __init__(self, model: AscentModel) -> None:
+    def __init__(self, model: AscentModel, native_directory: Path | None = None) -> None:
         self.model = model
+        self.native_directory = native_directory
         self._fn: dict[int, Compiled] = {}
 
     def _build(self, mode: int) -> Compiled:
@@ -352,12 +362,13 @@ class LiftInverter:
         a_k = m.alpha_for_normal_force(fc, thrust, cmd)  # the model's solve
         res = ca.substitute(f, alpha, a_k)
         return Compiled.from_expressions(f"alpha_for_lift_{mode}", [v, r, cmd, eta],
-                                         [ca.vertcat(a_k, res, thrust)], cse=True)
+                                         [ca.vertcat(a_k, res, thrust)], cse=True,
+                                         native_directory=self.native_directory)
 
     def __call__(self, speed: float, radius: float, lift: float, mode: int, eta_ab: float,
                  eta_r: float) -> tuple[float, float, float]:
         """(alpha, residual N, thrust N); alpha is unclipped (the fits hold for 0-12 deg)."""
         if mode not in self._fn:
             self._fn[mode] = self._build(mode)
-        out = self._fn[mode].first(speed, radius, lift, (eta_ab, eta_r))
-        return float(out[0]), float(out[1]), float(out[2])
+        alpha, residual, thrust = self._fn[mode].call(speed, radius, lift, eta_ab, eta_r)
+        return alpha, residual, thrust

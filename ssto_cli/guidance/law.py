@@ -144,10 +144,16 @@ class Guidance:
         g = self.case.guidance
         if g.output != "active" and g.output not in OUTPUTS:
             raise ValueError(f"unknown guidance output {g.output!r}")
-        self.outputs = OutputModels(self.model)
-        self.measured = (OutputModels(self.measurement_model)
+        # the guidance's own model is the same in every flight of the case: its functions in
+        # machine code, compiled once into the cache (the flown one stays in the VM)
+        from ssto_cli.reduced.cache import native_directory
+
+        where = native_directory()
+        self.outputs = OutputModels(self.model, where)
+        self.measured = (OutputModels(self.measurement_model,
+                                      where if self.measurement_model is self.model else None)
                          if g.measured_outputs and self.measurement_model is not None else None)
-        self.inverter = LiftInverter(self.model)
+        self.inverter = LiftInverter(self.model, where)
         if (self.measured is not None and self.case.dispersions is not None
                 and (g.air_data_fusion or g.limit_margin > 0.0)):
             self.airdata = AirData(AirDataErrors.from_dispersions(self.case.dispersions),

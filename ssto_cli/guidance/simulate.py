@@ -26,8 +26,9 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Protocol
 
 import casadi as ca
@@ -38,7 +39,7 @@ from ssto_cli.guidance.law import CONTROLLER_CODES, Command, Decision, Guidance
 from ssto_cli.model.case import Case
 from ssto_cli.model.dispersion import dispersed_model
 from ssto_cli.model.dynamics import AscentModel
-from ssto_cli.numerics.compiled import Compiled
+from ssto_cli.numerics.compiled import Compiled, native
 from ssto_cli.reduced.reduce import ReducedTrajectory, SlowManifold, reduced_trajectory
 
 __all__ = [
@@ -57,20 +58,28 @@ TIME_LIMIT_FACTOR = 3.0
 class CompiledDynamics:
     """Eq. (1) and the Mach number, compiled per engine mode."""
 
-    def __init__(self, model: AscentModel) -> None:
+    def __init__(self, model: AscentModel, native_directory: Path | None = None) -> None:
         self.model = model
+        self.native_directory = native_directory
+        self._rate_functions: dict[int, ca.Function] = {}
         self._rates: dict[int, Compiled] = {}
         self._steps: dict[int, Compiled] = {}
         x = ca.SX.sym("x", 4)
         fc = model.flight_condition(x[0], x[2])
-        self.mach = Compiled.from_expressions("mach", [x], [fc.mach])
+        self.mach = Compiled.from_expressions("mach", [x], [fc.mach],
+                                              native_directory=native_directory)
+
+    def _rate_function(self, mode: int) -> ca.Function:
+        if mode not in self._rate_functions:
+            x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 3)
+            f = self.model.rates(x[0], x[1], x[2], x[3], u[0], u[1], u[2], mode)
+            self._rate_functions[mode] = ca.Function(f"rates_{mode}", [x, u], [ca.vertcat(*f)])
+        return self._rate_functions[mode]
 
     def rates(self, mode: int) -> Compiled:
         if mode not in self._rates:
-            x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 3)
-            f = self.model.rates(x[0], x[1], x[2], x[3], u[0], u[1], u[2], mode)
-            self._rates[mode] = Compiled.from_expressions(f"rates_{mode}", [x, u],
-                                                          [ca.vertcat(*f)])
+            self._rates[mode] = Compiled(native(self._rate_function(mode),
+                                                self.native_directory))
         return self._rates[mode]
 
     def step(self, mode: int) -> Compiled:
@@ -85,7 +94,7 @@ class CompiledDynamics:
             from scipy.integrate._ivp.rk import RK45
 
             y, u, h = ca.SX.sym("y", 4), ca.SX.sym("u", 3), ca.SX.sym("h")
-            f = self.rates(mode).function
+            f = self._rate_function(mode)
             k = [f(y, u)]
             for i in range(1, RK45.n_stages):
                 dy = sum(float(RK45.A[i, j]) * k[j] for j in range(i) if RK45.A[i, j] != 0.0)
@@ -96,8 +105,9 @@ class CompiledDynamics:
             err = h * sum(float(e) * kk for e, kk in zip(RK45.E, k, strict=True) if e != 0.0)
             scale = ATOL + ca.fmax(ca.fabs(y), ca.fabs(y_new)) * RTOL
             norm = ca.norm_2(err / scale) / math.sqrt(4.0)
-            self._steps[mode] = Compiled.from_expressions(f"dp5_step_{mode}", [y, u, h],
-                                                          [ca.vertcat(y_new, norm)])
+            self._steps[mode] = Compiled.from_expressions(
+                f"dp5_step_{mode}", [y, u, h], [ca.vertcat(y_new, norm)],
+                native_directory=self.native_directory)
         return self._steps[mode]
 
 
@@ -177,10 +187,15 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
     g = case.guidance
     period = g.update_period
     continuous = g.update == "continuous"
-    dyn = CompiledDynamics(model)
+    # the flown model is the guidance's own (a nominal flight): its functions in machine code
+    from ssto_cli.reduced.cache import native_directory
+
+    dyn = CompiledDynamics(model, native_directory() if model is guidance.model else None)
     events = _events(case, model, dyn)
     ic = case.initial
-    y = np.array([ic.velocity, ic.flight_path_angle, model.earth_radius + ic.altitude, ic.mass])
+    # the state as a tuple of floats (the compiled step reads and writes floats)
+    y: tuple[float, ...] = tuple(np.array([ic.velocity, ic.flight_path_angle,
+                                           model.earth_radius + ic.altitude, ic.mass]).tolist())
     t = 0.0
     rows: list[tuple] = []
     nfev = 0
@@ -192,18 +207,18 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
     final_mach, dry = case.target.final_mach, case.vehicle.dry_mass
     r_low, r_high = model.earth_radius, model.earth_radius + case.target.atmosphere_edge
 
-    def record(t_: float, y_: np.ndarray, d: Decision, c: Command) -> None:
+    def record(t_: float, y_: tuple[float, ...], d: Decision, c: Command) -> None:
         rows.append((t_, *y_, c.alpha, d.eta_ab, d.eta_r, d.mode, CONTROLLER_CODES[d.controller],
                      c.alpha_wanted, c.saturated, c.lift, c.output, c.reference,
                      c.slow.altitude, c.slow.flight_path_angle, c.slow.velocity))
 
     while True:
-        state = (float(y[0]), float(y[1]), float(y[2]), float(y[3]))
+        state = (y[0], y[1], y[2], y[3])
         if sensors is not None:
             sensors.update(t, y)
             state = sensors.navigate(y)
         d = guidance.decide(t, state)
-        mach = float(dyn.mach.first(y)[0]) if mach_next is None else mach_next
+        mach = dyn.mach.call(*y)[0] if mach_next is None else mach_next
         mach_next = None
         if last is not None and d.controller != last.controller:
             switches.append((t, mach, f"controller {last.controller} -> {d.controller}"))
@@ -250,9 +265,9 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
             # the compiled Dormand-Prince step; solve_ivp only when it would reject the step
             # or an event falls inside the interval
             assert held is not None  # sample and hold: set above
-            out = dyn.step(d.mode).first(y, held, span)
+            out = dyn.step(d.mode).call(*y, *held, span)
             y_new = out[:4]
-            mach_new = float(dyn.mach.first(y_new)[0])
+            mach_new = dyn.mach.call(*y_new)[0]
             # no event inside the interval (the events of _events, their directions):
             # Mach not up through the final one, mass not down to the dry mass, the radius
             # not down to the ground nor up to the edge
@@ -266,7 +281,7 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
                 if progress is not None:
                     progress(t, mach)
                 continue
-        sol = solve_ivp(rhs, (t, t_next), y, method="RK45", rtol=RTOL, atol=ATOL,
+        sol = solve_ivp(rhs, (t, t_next), np.array(y), method="RK45", rtol=RTOL, atol=ATOL,
                         first_step=span, max_step=span, events=events)
         nfev += sol.nfev
         if sol.status == -1:
@@ -275,9 +290,9 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
         if sol.status == 1:
             k = next(i for i, te in enumerate(sol.t_events) if te.size)
             t = float(sol.t_events[k][0])
-            y = sol.y_events[k][0]
+            y = tuple(sol.y_events[k][0].tolist())
             end = _EVENT_NAMES[k]
-            c_end = guidance.command((float(y[0]), float(y[1]), float(y[2]), float(y[3])), d)
+            c_end = guidance.command((y[0], y[1], y[2], y[3]), d)
             record(t, y, d, c_end if continuous else
                    Command(c.alpha, c.alpha_wanted, c.saturated, c.lift, c_end.output,
                            c_end.reference, c_end.slow))
@@ -289,7 +304,7 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
                                   f"M {mach:.2f}"),
             }[end]
             break
-        t, y = float(sol.t[-1]), sol.y[:, -1]
+        t, y = float(sol.t[-1]), tuple(sol.y[:, -1].tolist())
         if progress is not None:
             progress(t, mach)
     names = ("time", "velocity", "flight_path_angle", "radius", "mass", "alpha",
@@ -457,9 +472,9 @@ def fly_case(case: Case, model: AscentModel, manifold: SlowManifold, slow: Reduc
 class Sensors(Protocol):
     """What the guidance is told instead of the truth (see :func:`fly`)."""
 
-    def update(self, t: float, y: np.ndarray) -> None:
-        """Told the true state at each guidance update."""
+    def update(self, t: float, y: Sequence[float]) -> None:
+        """Told the true state (V, gamma, r, m) at each guidance update."""
 
-    def navigate(self, y: np.ndarray) -> tuple[float, float, float, float]:
+    def navigate(self, y: Sequence[float]) -> tuple[float, float, float, float]:
         """The state the guidance is given."""
         raise NotImplementedError

@@ -18,6 +18,7 @@ import hashlib
 import os
 import platform
 import shutil
+import struct
 import subprocess
 import tempfile
 from collections.abc import Sequence
@@ -92,25 +93,45 @@ class Compiled:
 
     def __init__(self, function: ca.Function) -> None:
         self.function = function
-        self._in = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
-        self._out = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        # every input (output) a view of one contiguous array, so that :meth:`call` writes
+        # (reads) them all in one struct operation
+        self._all_in, self._in = _packed([function.nnz_in(i) for i in range(function.n_in())])
+        self._all_out, self._out = _packed([function.nnz_out(i)
+                                            for i in range(function.n_out())])
         self._buffer, self._trigger = function.buffer()
         for i, a in enumerate(self._in):
             self._buffer.set_arg(i, a.data)
         for i, a in enumerate(self._out):
             self._buffer.set_res(i, a.data)
+        self._pack = struct.Struct(f"{self._all_in.size}d").pack_into
+        self._unpack = struct.Struct(f"{self._all_out.size}d").unpack_from
+        self._in_bytes = self._all_in.data.cast("B")
+        self._out_bytes = self._all_out.data.cast("B")
 
     @classmethod
     def from_expressions(cls, name: str, inputs: Sequence[ca.SX], outputs: Sequence[ca.SX],
-                         cse: bool = False) -> Compiled:
+                         cse: bool = False, native_directory: Path | None = None) -> Compiled:
         """Build from SX symbols and expressions.
 
         ``cse``: common subexpressions eliminated first (``casadi.cse``; the same values to
         rounding, fewer instructions where the expressions repeat terms, as the unrolled
-        Newton iterations and the Runge-Kutta stages of the guidance do).
+        Newton iterations and the Runge-Kutta stages of the guidance do). With
+        ``native_directory`` the function is compiled to machine code there (:func:`native`).
         """
         outs = [ca.cse(o) for o in outputs] if cse else list(outputs)
-        return cls(ca.Function(name, list(inputs), outs))
+        return cls(native(ca.Function(name, list(inputs), outs), native_directory))
+
+    def call(self, *values: float) -> tuple[float, ...]:
+        """Evaluate at the inputs given as one flat list of floats; all outputs, flat.
+
+        The inputs in order, each vector input as its elements (so ``f(x, (a, b))`` is
+        ``call(x, a, b)``); the outputs likewise. The same evaluation as :meth:`first`,
+        with the arguments written and the results read by ``struct`` (about 1 us a call
+        instead of numpy's per-array assignment and copy).
+        """
+        self._pack(self._in_bytes, 0, *values)
+        self._trigger()
+        return self._unpack(self._out_bytes)
 
     def first(self, *args: float | Sequence[float] | np.ndarray) -> np.ndarray:
         """Evaluate and return the first output (a fresh 1-D array)."""
@@ -118,6 +139,13 @@ class Compiled:
             buf[:] = value
         self._trigger()
         return self._out[0].copy()
+
+
+def _packed(sizes: Sequence[int]) -> tuple[np.ndarray, list[np.ndarray]]:
+    """One zero array of ``sum(sizes)`` and its consecutive views of the given sizes."""
+    whole = np.zeros(sum(sizes))
+    offsets = np.cumsum([0, *sizes])
+    return whole, [whole[a:b] for a, b in zip(offsets[:-1], offsets[1:], strict=True)]
 
 
 class Vectorized:
