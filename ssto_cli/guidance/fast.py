@@ -50,6 +50,7 @@ from typing import NamedTuple
 
 import casadi as ca
 
+from ssto_cli.guidance.functions import ModelFunctions
 from ssto_cli.model.case import ControllerGains
 from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.numerics.compiled import Compiled
@@ -132,6 +133,42 @@ def frozen_fast_rates(model: AscentModel, energy: float, mass: float, ref: SlowR
     return dr, dg
 
 
+def _level_axial_load(m: AscentModel, mode: int) -> tuple[list[ca.SX], list[ca.SX]]:
+    """The level axial load of Eq. (32) in an engine mode, as a function's parts.
+
+    Inputs (r, E, m, eta); output (a_L, h1, h2, alpha_L, the level-flight residual).
+    """
+    r, e, mass = ca.SX.sym("r"), ca.SX.sym("E"), ca.SX.sym("m")
+    eta = ca.SX.sym("eta", 2)
+    alpha = ca.SX.sym("alpha")
+
+    def parts(a: ca.SX, rad: ca.SX) -> tuple[ca.SX, ca.SX]:
+        v = m.speed_from_energy(e, rad)
+        fc = m.flight_condition(v, rad)
+        thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
+        lift, drag = m.aerodynamic_forces(fc, a)
+        residual = lift + thrust * ca.sin(a) - m.level_flight_lift(e, mass, rad)
+        axial, _ = m.load_factors(thrust, lift, drag, a, mass)
+        return residual, axial
+
+    f, a_l = parts(alpha, r)
+    zvar = ca.vertcat(alpha, r)
+    f_grad, a_grad = ca.gradient(f, zvar), ca.gradient(a_l, zvar)
+    f_hess, a_hess = ca.hessian(f, zvar)[0], ca.hessian(a_l, zvar)[0]
+    # implicit-function theorem for alpha_L(r): F(alpha_L(r), r) = 0
+    fa, fr = f_grad[0], f_grad[1]
+    da = -fr / fa
+    d2a = -(f_hess[1, 1] + 2.0 * f_hess[0, 1] * da + f_hess[0, 0] * da**2) / fa
+    h1 = a_grad[1] + a_grad[0] * da
+    h2 = (a_hess[1, 1] + 2.0 * a_hess[0, 1] * da + a_hess[0, 0] * da**2
+          + a_grad[0] * d2a)
+    # alpha_L by the model's level-flight solve (the residual is returned)
+    fc = m.flight_condition(m.speed_from_energy(e, r), r)
+    thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
+    a_k = m.alpha_for_normal_force(fc, thrust, m.level_flight_lift(e, mass, r))
+    return [r, e, mass, eta], [ca.substitute(ca.vertcat(a_l, h1, h2, alpha, f), alpha, a_k)]
+
+
 class OutputModels:
     """h, h1, h2 of the four distinguished outputs, compiled from the flown model.
 
@@ -148,7 +185,7 @@ class OutputModels:
 
     def __init__(self, model: AscentModel, native_directory: Path | None = None) -> None:
         self.model = model
-        self.native_directory = native_directory
+        self.functions = ModelFunctions(model, native_directory)
         self._axial: dict[int, Compiled] = {}
         self._flown_axial: dict[int, Compiled] = {}
         self._forces: dict[int, Compiled] = {}
@@ -158,75 +195,44 @@ class OutputModels:
     @cached_property
     def _atmosphere_outputs(self) -> Compiled:
         """(q, q1, q2, Q, Q1, Q2) at (r, E) from Eqs. (29)-(31)."""
-        m = self.model
-        r, e = ca.SX.sym("r"), ca.SX.sym("E")
-        z = r - m.earth_radius
-        rho = m.atmosphere.density(z)
-        beta = m.atmosphere.inverse_scale_height(z)
-        dbeta = m.atmosphere.d_inverse_scale_height(z)
-        mu = m.mu
-        w = e + mu / r  # V^2 / 2
-        q = rho * w
-        q1 = -(q * beta + mu / r**2 * rho)
-        q2 = q * (beta**2 - dbeta) + 2.0 * mu / r**2 * rho * (1.0 / r + beta)
-        heat = 2.0 * math.sqrt(2.0) * m.heating_constant * ca.sqrt(rho) * w**1.5
-        g = -0.5 * beta - 1.5 * mu / (r**2 * w)  # d ln(Q)/dr
-        dg = -0.5 * dbeta + 3.0 * mu / (r**3 * w) - 1.5 * mu**2 / (r**4 * w**2)
-        out = ca.vertcat(q, q1, q2, heat, heat * g, heat * (g**2 + dg))
-        return Compiled.from_expressions("atmosphere_outputs", [r, e], [out],
-                                         native_directory=self.native_directory)
+
+        def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
+            r, e = ca.SX.sym("r"), ca.SX.sym("E")
+            z = r - m.earth_radius
+            rho = m.atmosphere.density(z)
+            beta = m.atmosphere.inverse_scale_height(z)
+            dbeta = m.atmosphere.d_inverse_scale_height(z)
+            mu = m.mu
+            w = e + mu / r  # V^2 / 2
+            q = rho * w
+            q1 = -(q * beta + mu / r**2 * rho)
+            q2 = q * (beta**2 - dbeta) + 2.0 * mu / r**2 * rho * (1.0 / r + beta)
+            heat = 2.0 * math.sqrt(2.0) * m.heating_constant * ca.sqrt(rho) * w**1.5
+            g = -0.5 * beta - 1.5 * mu / (r**2 * w)  # d ln(Q)/dr
+            dg = -0.5 * dbeta + 3.0 * mu / (r**3 * w) - 1.5 * mu**2 / (r**4 * w**2)
+            return [r, e], [ca.vertcat(q, q1, q2, heat, heat * g, heat * (g**2 + dg))]
+
+        return self.functions.function("atmosphere_outputs", build)
 
     def _axial_function(self, mode: int) -> Compiled:
         if mode not in self._axial:
-            self._axial[mode] = self._build_axial(mode)
+            self._axial[mode] = self.functions.function(
+                f"level_axial_load_{mode}", lambda m: _level_axial_load(m, mode), cse=True)
         return self._axial[mode]
-
-    def _build_axial(self, mode: int) -> Compiled:
-        m = self.model
-        r, e, mass = ca.SX.sym("r"), ca.SX.sym("E"), ca.SX.sym("m")
-        eta = ca.SX.sym("eta", 2)
-        alpha = ca.SX.sym("alpha")
-
-        def parts(a: ca.SX, rad: ca.SX) -> tuple[ca.SX, ca.SX]:
-            v = m.speed_from_energy(e, rad)
-            fc = m.flight_condition(v, rad)
-            thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
-            lift, drag = m.aerodynamic_forces(fc, a)
-            residual = lift + thrust * ca.sin(a) - m.level_flight_lift(e, mass, rad)
-            axial, _ = m.load_factors(thrust, lift, drag, a, mass)
-            return residual, axial
-
-        f, a_l = parts(alpha, r)
-        zvar = ca.vertcat(alpha, r)
-        f_grad, a_grad = ca.gradient(f, zvar), ca.gradient(a_l, zvar)
-        f_hess, a_hess = ca.hessian(f, zvar)[0], ca.hessian(a_l, zvar)[0]
-        # implicit-function theorem for alpha_L(r): F(alpha_L(r), r) = 0
-        fa, fr = f_grad[0], f_grad[1]
-        da = -fr / fa
-        d2a = -(f_hess[1, 1] + 2.0 * f_hess[0, 1] * da + f_hess[0, 0] * da**2) / fa
-        h1 = a_grad[1] + a_grad[0] * da
-        h2 = (a_hess[1, 1] + 2.0 * a_hess[0, 1] * da + a_hess[0, 0] * da**2
-              + a_grad[0] * d2a)
-        # alpha_L by the model's level-flight solve (the residual is returned)
-        fc = m.flight_condition(m.speed_from_energy(e, r), r)
-        thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
-        a_k = m.alpha_for_normal_force(fc, thrust, m.level_flight_lift(e, mass, r))
-        outs = ca.substitute(ca.vertcat(a_l, h1, h2, alpha, f), alpha, a_k)
-        return Compiled.from_expressions(f"level_axial_load_{mode}", [r, e, mass, eta], [outs],
-                                         cse=True, native_directory=self.native_directory)
 
     def _flown_axial_function(self, mode: int) -> Compiled:
         if mode not in self._flown_axial:
-            m = self.model
-            v, r, mass, alpha = (ca.SX.sym(n) for n in ("V", "r", "m", "alpha"))
-            eta = ca.SX.sym("eta", 2)
-            fc = m.flight_condition(v, r)
-            thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
-            lift, drag = m.aerodynamic_forces(fc, alpha)
-            axial, _ = m.load_factors(thrust, lift, drag, alpha, mass)
-            self._flown_axial[mode] = Compiled.from_expressions(
-                f"axial_load_{mode}", [v, r, mass, alpha, eta], [axial],
-                native_directory=self.native_directory)
+
+            def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
+                v, r, mass, alpha = (ca.SX.sym(n) for n in ("V", "r", "m", "alpha"))
+                eta = ca.SX.sym("eta", 2)
+                fc = m.flight_condition(v, r)
+                thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
+                lift, drag = m.aerodynamic_forces(fc, alpha)
+                axial, _ = m.load_factors(thrust, lift, drag, alpha, mass)
+                return [v, r, mass, alpha, eta], [axial]
+
+            self._flown_axial[mode] = self.functions.function(f"axial_load_{mode}", build)
         return self._flown_axial[mode]
 
     def flown_axial_load(self, speed: float, radius: float, mass: float, alpha: float,
@@ -237,26 +243,27 @@ class OutputModels:
 
     @cached_property
     def _max_thrusts(self) -> Compiled:
-        m = self.model
-        v, r = ca.SX.sym("V"), ca.SX.sym("r")
-        fc = m.flight_condition(v, r)
-        engine = m.vehicle.engine
-        out = ca.vertcat(*[engine.max_thrust(fc.mach, fc.altitude, k)
-                           for k in range(len(engine.modes))])
-        return Compiled.from_expressions("max_thrusts", [v, r], [out],
-                                         native_directory=self.native_directory)
+        def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
+            v, r = ca.SX.sym("V"), ca.SX.sym("r")
+            fc = m.flight_condition(v, r)
+            engine = m.vehicle.engine
+            return [v, r], [ca.vertcat(*[engine.max_thrust(fc.mach, fc.altitude, k)
+                                         for k in range(len(engine.modes))])]
+
+        return self.functions.function("max_thrusts", build)
 
     def _forces_function(self, mode: int) -> Compiled:
         if mode not in self._forces:
-            m = self.model
-            v, r, alpha = (ca.SX.sym(n) for n in ("V", "r", "alpha"))
-            fc = m.flight_condition(v, r)
-            lift, drag = m.aerodynamic_forces(fc, alpha)
-            t_max = m.vehicle.engine.max_thrust(fc.mach, fc.altitude, mode)
-            beta = m.atmosphere.inverse_scale_height(fc.altitude)
-            self._forces[mode] = Compiled.from_expressions(
-                f"forces_{mode}", [v, r, alpha], [ca.vertcat(lift, drag, t_max, beta)],
-                cse=True, native_directory=self.native_directory)
+
+            def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
+                v, r, alpha = (ca.SX.sym(n) for n in ("V", "r", "alpha"))
+                fc = m.flight_condition(v, r)
+                lift, drag = m.aerodynamic_forces(fc, alpha)
+                t_max = m.vehicle.engine.max_thrust(fc.mach, fc.altitude, mode)
+                beta = m.atmosphere.inverse_scale_height(fc.altitude)
+                return [v, r, alpha], [ca.vertcat(lift, drag, t_max, beta)]
+
+            self._forces[mode] = self.functions.function(f"forces_{mode}", build, cse=True)
         return self._forces[mode]
 
     def forces(self, speed: float, radius: float, alpha: float, mode: int
@@ -348,22 +355,22 @@ class LiftInverter:
 
     def __init__(self, model: AscentModel, native_directory: Path | None = None) -> None:
         self.model = model
-        self.native_directory = native_directory
+        self.functions = ModelFunctions(model, native_directory)
         self._fn: dict[int, Compiled] = {}
 
     def _build(self, mode: int) -> Compiled:
-        m = self.model
-        v, r, cmd = ca.SX.sym("V"), ca.SX.sym("r"), ca.SX.sym("L")
-        eta = ca.SX.sym("eta", 2)
-        alpha = ca.SX.sym("alpha")
-        fc = m.flight_condition(v, r)
-        thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
-        f = m.lift_force(fc, alpha) + thrust * ca.sin(alpha) - cmd
-        a_k = m.alpha_for_normal_force(fc, thrust, cmd)  # the model's solve
-        res = ca.substitute(f, alpha, a_k)
-        return Compiled.from_expressions(f"alpha_for_lift_{mode}", [v, r, cmd, eta],
-                                         [ca.vertcat(a_k, res, thrust)], cse=True,
-                                         native_directory=self.native_directory)
+        def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
+            v, r, cmd = ca.SX.sym("V"), ca.SX.sym("r"), ca.SX.sym("L")
+            eta = ca.SX.sym("eta", 2)
+            alpha = ca.SX.sym("alpha")
+            fc = m.flight_condition(v, r)
+            thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
+            f = m.lift_force(fc, alpha) + thrust * ca.sin(alpha) - cmd
+            a_k = m.alpha_for_normal_force(fc, thrust, cmd)  # the model's solve
+            res = ca.substitute(f, alpha, a_k)
+            return [v, r, cmd, eta], [ca.vertcat(a_k, res, thrust)]
+
+        return self.functions.function(f"alpha_for_lift_{mode}", build, cse=True)
 
     def __call__(self, speed: float, radius: float, lift: float, mode: int, eta_ab: float,
                  eta_r: float) -> tuple[float, float, float]:

@@ -44,6 +44,7 @@ from ssto_cli.guidance.fast import (
     SlowReference,
 )
 from ssto_cli.model.case import Case
+from ssto_cli.model.dispersion import flown_parameters
 from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.reduced.reduce import SlowManifold, SlowPoint
 
@@ -145,14 +146,16 @@ class Guidance:
         if g.output != "active" and g.output not in OUTPUTS:
             raise ValueError(f"unknown guidance output {g.output!r}")
         # the guidance's own model is the same in every flight of the case: its functions in
-        # machine code, compiled once into the cache (the flown one stays in the VM)
+        # machine code, compiled once into the cache; the flown one's too where they serve
+        # every run of a campaign (ssto_cli.guidance.functions), else the VM's
         from ssto_cli.reduced.cache import native_directory
 
         where = native_directory()
         self.outputs = OutputModels(self.model, where)
-        self.measured = (OutputModels(self.measurement_model,
-                                      where if self.measurement_model is self.model else None)
-                         if g.measured_outputs and self.measurement_model is not None else None)
+        flown = self.measurement_model
+        self.measured = (OutputModels(flown, where if flown is self.model
+                                      or flown_parameters(flown) is not None else None)
+                         if g.measured_outputs and flown is not None else None)
         self.inverter = LiftInverter(self.model, where)
         if (self.measured is not None and self.case.dispersions is not None
                 and (g.air_data_fusion or g.limit_margin > 0.0)):

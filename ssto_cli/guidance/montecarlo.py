@@ -157,7 +157,7 @@ class CampaignSensors:
             return 0.0
         return self.bias[name] + self.noise[name].value
 
-    def update(self, t: float, y: Sequence[float]) -> None:
+    def update(self, t: float, y: Sequence[float] | np.ndarray) -> None:
         """Advance every noise to this update and keep the true state."""
         if not self._first:
             for n in self.noise.values():
@@ -165,7 +165,7 @@ class CampaignSensors:
         self._first = False
         self.truth = (float(y[0]), float(y[1]), float(y[2]), float(y[3]))
 
-    def navigate(self, y: Sequence[float]) -> tuple[float, float, float, float]:
+    def navigate(self, y: Sequence[float] | np.ndarray) -> tuple[float, float, float, float]:
         """The navigation state: the true one with the navigation errors."""
         return (float(y[0]) + self.error("velocity"), float(y[1]) + self.error("flight_path_angle"),
                 float(y[2]) + self.error("altitude"), float(y[3]))

@@ -35,11 +35,12 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ssto_cli.guidance.functions import ModelFunctions
 from ssto_cli.guidance.law import CONTROLLER_CODES, Command, Decision, Guidance
 from ssto_cli.model.case import Case
-from ssto_cli.model.dispersion import dispersed_model
+from ssto_cli.model.dispersion import dispersed_model, flown_parameters
 from ssto_cli.model.dynamics import AscentModel
-from ssto_cli.numerics.compiled import Compiled, native
+from ssto_cli.numerics.compiled import Compiled
 from ssto_cli.reduced.reduce import ReducedTrajectory, SlowManifold, reduced_trajectory
 
 __all__ = [
@@ -60,26 +61,23 @@ class CompiledDynamics:
 
     def __init__(self, model: AscentModel, native_directory: Path | None = None) -> None:
         self.model = model
-        self.native_directory = native_directory
-        self._rate_functions: dict[int, ca.Function] = {}
+        self.functions = ModelFunctions(model, native_directory)
         self._rates: dict[int, Compiled] = {}
         self._steps: dict[int, Compiled] = {}
-        x = ca.SX.sym("x", 4)
-        fc = model.flight_condition(x[0], x[2])
-        self.mach = Compiled.from_expressions("mach", [x], [fc.mach],
-                                              native_directory=native_directory)
 
-    def _rate_function(self, mode: int) -> ca.Function:
-        if mode not in self._rate_functions:
-            x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 3)
-            f = self.model.rates(x[0], x[1], x[2], x[3], u[0], u[1], u[2], mode)
-            self._rate_functions[mode] = ca.Function(f"rates_{mode}", [x, u], [ca.vertcat(*f)])
-        return self._rate_functions[mode]
+        def mach(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
+            x = ca.SX.sym("x", 4)
+            return [x], [m.flight_condition(x[0], x[2]).mach]
+
+        self.mach = self.functions.function("mach", mach)
 
     def rates(self, mode: int) -> Compiled:
         if mode not in self._rates:
-            self._rates[mode] = Compiled(native(self._rate_function(mode),
-                                                self.native_directory))
+            def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
+                x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 3)
+                return [x, u], [_rate_function(m, mode)(x, u)]
+
+            self._rates[mode] = self.functions.function(f"rates_{mode}", build)
         return self._rates[mode]
 
     def step(self, mode: int) -> Compiled:
@@ -91,24 +89,36 @@ class CompiledDynamics:
         takes over an update interval when its first step spans it.
         """
         if mode not in self._steps:
-            from scipy.integrate._ivp.rk import RK45
+            def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
+                from scipy.integrate._ivp.rk import RK45
 
-            y, u, h = ca.SX.sym("y", 4), ca.SX.sym("u", 3), ca.SX.sym("h")
-            f = self._rate_function(mode)
-            k = [f(y, u)]
-            for i in range(1, RK45.n_stages):
-                dy = sum(float(RK45.A[i, j]) * k[j] for j in range(i) if RK45.A[i, j] != 0.0)
-                k.append(f(y + h * dy, u))
-            y_new = y + h * sum(float(b) * kk for b, kk in zip(RK45.B, k, strict=True)
-                                if b != 0.0)
-            k.append(f(y_new, u))
-            err = h * sum(float(e) * kk for e, kk in zip(RK45.E, k, strict=True) if e != 0.0)
-            scale = ATOL + ca.fmax(ca.fabs(y), ca.fabs(y_new)) * RTOL
-            norm = ca.norm_2(err / scale) / math.sqrt(4.0)
-            self._steps[mode] = Compiled.from_expressions(
-                f"dp5_step_{mode}", [y, u, h], [ca.vertcat(y_new, norm)],
-                native_directory=self.native_directory)
+                y, u, h = ca.SX.sym("y", 4), ca.SX.sym("u", 3), ca.SX.sym("h")
+                f = _rate_function(m, mode)
+                k = [f(y, u)]
+                for i in range(1, RK45.n_stages):
+                    dy = sum(float(RK45.A[i, j]) * k[j] for j in range(i)
+                             if RK45.A[i, j] != 0.0)
+                    k.append(f(y + h * dy, u))
+                y_new = y + h * sum(float(b) * kk for b, kk in zip(RK45.B, k, strict=True)
+                                    if b != 0.0)
+                k.append(f(y_new, u))
+                err = h * sum(float(e) * kk for e, kk in zip(RK45.E, k, strict=True)
+                              if e != 0.0)
+                scale = ATOL + ca.fmax(ca.fabs(y), ca.fabs(y_new)) * RTOL
+                norm = ca.norm_2(err / scale) / math.sqrt(4.0)
+                return [y, u, h], [ca.vertcat(y_new, norm)]
+
+            self._steps[mode] = self.functions.function(f"dp5_step_{mode}", build)
         return self._steps[mode]
+
+
+def _rate_function(model: AscentModel, mode: int) -> Callable[[ca.SX, ca.SX], ca.SX]:
+    """Eq. (1) in an engine mode: (x, u) -> the rates, as SX expressions."""
+
+    def rates(x: ca.SX, u: ca.SX) -> ca.SX:
+        return ca.vertcat(*model.rates(x[0], x[1], x[2], x[3], u[0], u[1], u[2], mode))
+
+    return rates
 
 
 @dataclass
@@ -187,10 +197,12 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
     g = case.guidance
     period = g.update_period
     continuous = g.update == "continuous"
-    # the flown model is the guidance's own (a nominal flight): its functions in machine code
+    # the flown model's functions in machine code where they serve more than one flight:
+    # the guidance's own model (a nominal flight) or a campaign run's (its numbers an input)
     from ssto_cli.reduced.cache import native_directory
 
-    dyn = CompiledDynamics(model, native_directory() if model is guidance.model else None)
+    dyn = CompiledDynamics(model, native_directory() if model is guidance.model
+                           or flown_parameters(model) is not None else None)
     events = _events(case, model, dyn)
     ic = case.initial
     # the state as a tuple of floats (the compiled step reads and writes floats)
@@ -472,9 +484,9 @@ def fly_case(case: Case, model: AscentModel, manifold: SlowManifold, slow: Reduc
 class Sensors(Protocol):
     """What the guidance is told instead of the truth (see :func:`fly`)."""
 
-    def update(self, t: float, y: Sequence[float]) -> None:
+    def update(self, t: float, y: Sequence[float] | np.ndarray) -> None:
         """Told the true state (V, gamma, r, m) at each guidance update."""
 
-    def navigate(self, y: Sequence[float]) -> tuple[float, float, float, float]:
+    def navigate(self, y: Sequence[float] | np.ndarray) -> tuple[float, float, float, float]:
         """The state the guidance is given."""
         raise NotImplementedError

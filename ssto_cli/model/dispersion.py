@@ -23,8 +23,11 @@ modeling errors."
 from __future__ import annotations
 
 import dataclasses
+import weakref
+from dataclasses import dataclass
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from ssto_cli.model.case import Dispersion
@@ -36,7 +39,8 @@ from ssto_cli.model.vehicle.vehicle import Rocket
 from ssto_cli.numerics import xp
 from ssto_cli.numerics.spline import BSpline1D
 
-__all__ = ["Dispersion", "dispersed_model", "perturbed_model"]
+__all__ = ["Dispersion", "FlownParameters", "dispersed_model", "flown_parameters",
+           "perturbed_model"]
 
 
 class _Scaled:
@@ -178,6 +182,9 @@ def perturbed_model(model: AscentModel, scalars: dict[str, float],
     ``scalars`` are the run's drawn deviations by dotted name (``aerodynamics.lift``,
     ``propulsion.ramjet.thrust``, ...; a factor is 1 + x), ``profiles`` the relative density
     and temperature perturbations on :data:`ssto_cli.model.uncertainty.PROFILE_GRID`.
+
+    The run's numbers are kept with the model (:func:`flown_parameters`), so that compiled
+    functions of it can be built once per campaign with the numbers as an input.
     """
     ln_rho = _profile_spline(profiles.get("density", 0.0))
     ln_t = _profile_spline(profiles.get("temperature", 0.0))
@@ -194,13 +201,133 @@ def perturbed_model(model: AscentModel, scalars: dict[str, float],
     atmosphere_nominal = ln_rho is None and ln_t is None
     if (atmosphere_nominal and all(f == 1.0 for f in (*thrust, *isp, lift, drag, r_t, r_i))):
         return model
-    atm = None if atmosphere_nominal else _PerturbedAtmosphere(model.atmosphere, ln_rho, ln_t)
-    engine = v.engine
-    if atm is not None or any(f != 1.0 for f in (*thrust, *isp)):
-        engine = _PerturbedEngine(v.engine, atm, thrust, isp)
-    aero = v.aero if lift == 1.0 and drag == 1.0 else _ScaledAero(v.aero, lift, drag)
-    rocket = v.rocket if r_t == 1.0 and r_i == 1.0 else Rocket(
-        r_t * v.rocket.max_thrust, r_i * v.rocket.specific_impulse)
+    parts = _Parts(
+        density=None if ln_rho is None else (ln_rho, ln_rho.derivative(1), ln_rho.derivative(2)),
+        temperature=ln_t,
+        engine=None if atmosphere_nominal and all(f == 1.0 for f in (*thrust, *isp))
+        else (thrust, isp),
+        aero=None if lift == 1.0 and drag == 1.0 else (lift, drag),
+        rocket=None if r_t == 1.0 and r_i == 1.0 else (r_t * v.rocket.max_thrust,
+                                                     r_i * v.rocket.specific_impulse))
+    flown = _assemble(model, parts)
+    _PARAMETERS[id(flown)] = (weakref.ref(flown, _forget(id(flown))),
+                              FlownParameters(model, parts))
+    return flown
+
+
+@dataclass(frozen=True)
+class _Parts:
+    """The perturbed parts of a flown model: numbers, or CasADi symbols of the same."""
+
+    density: tuple[Any, Any, Any] | None
+    """ln(rho / rho_model)(h) and its first two derivatives (splines), or None."""
+    temperature: Any | None
+    """ln(T / T_model)(h) (spline), or None."""
+    engine: tuple[list[Any], list[Any]] | None
+    """Per-mode thrust and Isp factors (or None: the engine unchanged)."""
+    aero: tuple[Any, Any] | None
+    """Lift and drag factors."""
+    rocket: tuple[Any, Any] | None
+    """The rocket's maximum thrust and Isp."""
+
+
+def _assemble(model: AscentModel, parts: _Parts) -> AscentModel:
+    """``model`` with the perturbed parts (the same operations for numbers and symbols)."""
+    v: Vehicle = model.vehicle
+    atm = None
+    if parts.density is not None or parts.temperature is not None:
+        atm = _PerturbedAtmosphere(model.atmosphere, None, parts.temperature)
+        if parts.density is not None:
+            atm._ln_rho, atm._d_ln_rho, atm._d2_ln_rho = parts.density
+    engine = v.engine if parts.engine is None else _PerturbedEngine(v.engine, atm, *parts.engine)
+    aero = v.aero if parts.aero is None else _ScaledAero(v.aero, *parts.aero)
+    rocket = v.rocket if parts.rocket is None else Rocket(*parts.rocket)
     vehicle = dataclasses.replace(v, aero=aero, engine=engine, rocket=rocket)
     return dataclasses.replace(model, vehicle=vehicle,
                                atmosphere=model.atmosphere if atm is None else atm)
+
+
+class _ParametricSpline:
+    """A spline's knots, degree and range with symbolic coefficients (clamped as BSpline1D)."""
+
+    def __init__(self, spline: BSpline1D, coeffs: Any) -> None:
+        x, c = ca.MX.sym("x"), ca.MX.sym("c", spline.coeffs.size)
+        xc = ca.fmin(ca.fmax(x, spline.x_min), spline.x_max)
+        value = ca.bspline(xc, c, [spline.knots.tolist()], [spline.degree], 1, {})
+        # never_inline: a call node in SX graphs (as BSpline1D's, ssto_cli.numerics.spline)
+        self._fn = ca.Function("bspline1d_parametric", [x, c], [value], {"never_inline": True})
+        self._coeffs = coeffs
+
+    def __call__(self, z: Any) -> Any:
+        return self._fn(z, self._coeffs)
+
+
+class FlownParameters:
+    """The numbers that make a campaign run's flown model differ from the nominal one.
+
+    ``key`` identifies everything else its expressions depend on (the model it was drawn
+    from, and which parts are perturbed); ``values`` are the numbers (the factors, the
+    rocket's thrust and Isp, the B-spline coefficients of the atmosphere profiles and their
+    derivatives); ``symbolic(p)`` is the same flown model with those numbers replaced by the
+    entries of the CasADi vector ``p``, built by the same code (:func:`_assemble`), so that a
+    function of it evaluated at ``values`` gives the flown model's values. Compiled once,
+    such a function serves every run of the campaign.
+    """
+
+    def __init__(self, base: AscentModel, parts: _Parts) -> None:
+        self.base = base
+        self._parts = parts
+        splines = [*(parts.density or ()), *(() if parts.temperature is None
+                                             else (parts.temperature,))]
+        self._splines = splines
+        numbers: list[float] = []
+        if parts.engine is not None:
+            numbers += [*parts.engine[0], *parts.engine[1]]
+        for pair in (parts.aero, parts.rocket):
+            numbers += list(pair or ())
+        for spl in splines:
+            numbers += spl.coeffs.tolist()
+        self.values: tuple[float, ...] = tuple(float(x) for x in numbers)
+        self.key = (id(base), len(self.values), parts.density is not None,
+                    parts.temperature is not None, parts.engine is not None,
+                    parts.aero is not None, parts.rocket is not None)
+
+    def symbolic(self, p: Any) -> AscentModel:
+        """The flown model with ``p`` (CasADi, ``len(values)`` entries) for the numbers."""
+        parts, k = self._parts, 0
+
+        def take(n: int) -> list[Any]:
+            nonlocal k
+            out = [p[k + i] for i in range(n)]
+            k += n
+            return out
+
+        engine = aero = rocket = None
+        if parts.engine is not None:
+            n = len(parts.engine[0])
+            engine = (take(n), take(n))
+        if parts.aero is not None:
+            aero = tuple(take(2))
+        if parts.rocket is not None:
+            rocket = tuple(take(2))
+        para = []
+        for spl in self._splines:
+            n = spl.coeffs.size
+            para.append(_ParametricSpline(spl, p[k:k + n]))
+            k += n
+        density = (para[0], para[1], para[2]) if parts.density is not None else None
+        temperature = para[-1] if parts.temperature is not None else None
+        return _assemble(self.base, _Parts(density, temperature, engine, aero, rocket))
+
+
+_PARAMETERS: dict[int, tuple[weakref.ref, FlownParameters]] = {}
+
+
+def _forget(key: int) -> Any:
+    return lambda _ref: _PARAMETERS.pop(key, None)
+
+
+def flown_parameters(model: AscentModel) -> FlownParameters | None:
+    """The run's numbers of a model made by :func:`perturbed_model` (else None)."""
+    entry = _PARAMETERS.get(id(model))
+    return entry[1] if entry is not None and entry[0]() is model else None

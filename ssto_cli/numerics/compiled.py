@@ -85,13 +85,17 @@ class Compiled:
     function
         The function; every input and output is a dense column (or scalar).
 
+    bound
+        The values of the last input, set once (a flight's parameters): the calls give the
+        other inputs only.
+
     Notes
     -----
     Not re-entrant: the input and output arrays are shared, so one instance must not be
     called from two threads at once. Each call returns a fresh copy of the output.
     """
 
-    def __init__(self, function: ca.Function) -> None:
+    def __init__(self, function: ca.Function, bound: Sequence[float] | None = None) -> None:
         self.function = function
         # every input (output) a view of one contiguous array, so that :meth:`call` writes
         # (reads) them all in one struct operation
@@ -103,7 +107,12 @@ class Compiled:
             self._buffer.set_arg(i, a.data)
         for i, a in enumerate(self._out):
             self._buffer.set_res(i, a.data)
-        self._pack = struct.Struct(f"{self._all_in.size}d").pack_into
+        free = self._all_in.size
+        if bound is not None:
+            self._in[-1][:] = bound
+            self._in = self._in[:-1]
+            free -= int(function.nnz_in(function.n_in() - 1))
+        self._pack = struct.Struct(f"{free}d").pack_into
         self._unpack = struct.Struct(f"{self._all_out.size}d").unpack_from
         self._in_bytes = self._all_in.data.cast("B")
         self._out_bytes = self._all_out.data.cast("B")

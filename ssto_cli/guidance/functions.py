@@ -1,0 +1,89 @@
+"""The compiled functions of a model the guidance loop evaluates, built once per process.
+
+A flight evaluates a handful of CasADi functions of two models: the guidance's own (the
+nominal one, the same in every flight of a case) and the flown one. Building such a function
+(the model's expressions in SX, common subexpressions, a ``casadi.Function``) takes
+milliseconds to tens of milliseconds; evaluating it by CasADi's virtual machine takes several
+times longer than the same function in machine code (:func:`ssto_cli.numerics.compiled.native`).
+:class:`ModelFunctions` therefore keeps each built function for the life of the process:
+
+* for a model without run parameters (the guidance's, or a flown model that is a plain
+  one), per model object;
+* for a campaign run's flown model (:func:`ssto_cli.model.dispersion.perturbed_model`), per
+  the model it was drawn from and the perturbed parts: the run's numbers (factors, the
+  atmosphere profiles' B-spline coefficients) are the function's last input
+  (:class:`ssto_cli.model.dispersion.FlownParameters`), bound per run, so that one function,
+  compiled once to machine code and kept on disk, serves every run of a campaign; its values
+  are the run's model's (the same operations in the same order).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+
+from ssto_cli.model.dispersion import flown_parameters
+from ssto_cli.model.dynamics import AscentModel
+from ssto_cli.numerics.compiled import Compiled, native
+
+__all__ = ["ModelFunctions"]
+
+_BUILT: dict[tuple[Any, ...], tuple[Any, ca.Function]] = {}
+"""(what the function depends on, its name) -> (an object kept alive with it, the function)."""
+_BUILT_MAX = 256
+
+Builder = Callable[[AscentModel], tuple[Sequence[ca.SX], Sequence[ca.SX]]]
+"""Inputs and outputs of a function, from the model to write its expressions with."""
+
+
+class ModelFunctions:
+    """Compiled functions of one model, each built once per process.
+
+    Parameters
+    ----------
+    model
+        The model.
+    native_directory
+        Where the functions are compiled to machine code (None: CasADi's virtual machine).
+    """
+
+    def __init__(self, model: AscentModel, native_directory: Path | None = None) -> None:
+        self.model = model
+        self.native_directory = native_directory
+        self.parameters = flown_parameters(model)
+        self._p: ca.SX | None = None
+        if self.parameters is not None:
+            self._p = ca.SX.sym("p", len(self.parameters.values))
+            # the ids stay the objects' own while the objects are kept (in _BUILT)
+            self._key: tuple[Any, ...] = ("flown", self.parameters.key, native_directory)
+            self._keep: Any = self.parameters.base
+        else:
+            self._key, self._keep = ("model", id(model), native_directory), model
+        self._symbolic: AscentModel | None = None
+
+    def _expression_model(self) -> AscentModel:
+        if self._symbolic is None:
+            self._symbolic = (self.model if self.parameters is None or self._p is None
+                              else self.parameters.symbolic(self._p))
+        return self._symbolic
+
+    def function(self, name: str, build: Builder, cse: bool = False) -> Compiled:
+        """The function ``name`` of the model, built by ``build`` the first time.
+
+        ``cse``: common subexpressions eliminated (:meth:`Compiled.from_expressions`).
+        """
+        key = (*self._key, name)
+        hit = _BUILT.get(key)
+        if hit is None:
+            inputs, outputs = build(self._expression_model())
+            if self._p is not None:
+                inputs = [*inputs, self._p]
+            outs = [ca.cse(o) for o in outputs] if cse else list(outputs)
+            fn = native(ca.Function(name, list(inputs), outs), self.native_directory)
+            if len(_BUILT) >= _BUILT_MAX:
+                _BUILT.clear()
+            hit = _BUILT[key] = (self._keep, fn)
+        return Compiled(hit[1], None if self.parameters is None else self.parameters.values)
