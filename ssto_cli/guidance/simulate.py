@@ -83,10 +83,11 @@ class CompiledDynamics:
     def step(self, mode: int) -> Compiled:
         """One Dormand-Prince 5(4) step of Eq. (1) at held controls, compiled.
 
-        Inputs (y, u, h); output (y_new, error norm): the step and the error estimate of
-        ``scipy.integrate.RK45`` (same tableau, error norm RMS of err / (atol + rtol
-        max(|y|, |y_new|)), accepted below 1), so an accepted step is the step solve_ivp
-        takes over an update interval when its first step spans it.
+        Inputs (y, u, h); output (y_new, error norm, Mach at y_new): the step and the error
+        estimate of ``scipy.integrate.RK45`` (same tableau, error norm RMS of err / (atol +
+        rtol max(|y|, |y_new|)), accepted below 1), so an accepted step is the step solve_ivp
+        takes over an update interval when its first step spans it; the Mach number is
+        :attr:`mach`'s expression at y_new.
         """
         if mode not in self._steps:
             def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
@@ -106,7 +107,8 @@ class CompiledDynamics:
                               if e != 0.0)
                 scale = ATOL + ca.fmax(ca.fabs(y), ca.fabs(y_new)) * RTOL
                 norm = ca.norm_2(err / scale) / math.sqrt(4.0)
-                return [y, u, h], [ca.vertcat(y_new, norm)]
+                mach = m.flight_condition(y_new[0], y_new[2]).mach
+                return [y, u, h], [ca.vertcat(y_new, norm, mach)]
 
             self._steps[mode] = self.functions.function(f"dp5_step_{mode}", build)
         return self._steps[mode]
@@ -278,8 +280,7 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
             # or an event falls inside the interval
             assert held is not None  # sample and hold: set above
             out = dyn.step(d.mode).call(*y, *held, span)
-            y_new = out[:4]
-            mach_new = dyn.mach.call(*y_new)[0]
+            y_new, mach_new = out[:4], out[5]
             # no event inside the interval (the events of _events, their directions):
             # Mach not up through the final one, mass not down to the dry mass, the radius
             # not down to the ground nor up to the edge

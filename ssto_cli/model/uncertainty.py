@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import zlib
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -129,9 +130,13 @@ class AltitudeProfile:
         """Whether every sigma is zero."""
         return all(s == 0.0 for s in self.sigmas)
 
+    @cached_property
+    def _table(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.asarray(self.altitudes, dtype=float), np.asarray(self.sigmas, dtype=float)
+
     def sigma(self, altitude: np.ndarray | float) -> np.ndarray:
         """1-sigma relative perturbation at the altitude."""
-        return np.asarray(np.interp(altitude, self.altitudes, self.sigmas))
+        return np.asarray(np.interp(altitude, *self._table))
 
     def draw(self, rng: np.random.Generator) -> np.ndarray:
         """X on :data:`PROFILE_GRID` (as many normal numbers as grid points, always)."""
