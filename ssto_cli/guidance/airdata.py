@@ -139,7 +139,7 @@ class AirData:
             speed = math.sqrt(2.0 * w)
             # beta = -d ln(rho)/dh from q1 = -(q beta + mu rho / r^2), rho = q / w
             beta = -q_m.h1 / q_m.value - m.mu / (radius**2 * w)
-            rho_sd = float(e.density.sigma(radius - m.earth_radius))
+            rho_sd = e.density.sigma_at(radius - m.earth_radius)
             nav_sd = math.sqrt(rho_sd**2 + (beta * e.altitude) ** 2
                                + (2.0 * e.speed / speed) ** 2)
             q_hat, q_var, q_bias = _blend((q_s, q_m.value),

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from ssto_cli.guidance.airdata import AirData, AirDataErrors
 from ssto_cli.guidance.fast import (
@@ -70,9 +71,11 @@ _MEASURED = {"dynamic_pressure", "heating"}
 """Outputs an air-data system measures (the level axial load is a model quantity)."""
 
 
-@dataclass(frozen=True)
-class Decision:
-    """What the supervisor set at an update and holds until the next."""
+class Decision(NamedTuple):
+    """What the supervisor set at an update and holds until the next.
+
+    A named tuple (made at every guidance update: cheaper than a frozen dataclass).
+    """
 
     controller: str
     mode: int
@@ -88,9 +91,8 @@ class Decision:
         return self.eta_ab if self.eta_ab_plan is None else self.eta_ab_plan
 
 
-@dataclass(frozen=True)
-class Command:
-    """The guidance law's output at one state."""
+class Command(NamedTuple):
+    """The guidance law's output at one state (a tuple, as :class:`Decision`)."""
 
     alpha: float
     """Angle of attack flown (clipped to the limits), rad."""
@@ -261,7 +263,8 @@ class Guidance:
 
     def held_limit(self, name: str) -> float:
         """The value the guidance holds limit ``name`` at (below it by the margin, if any)."""
-        return self._held.get(name, self.case.constraints.by_name(name).limit)
+        held = self._held.get(name)
+        return held if held is not None else self.case.constraints.by_name(name).limit
 
     def _update_held(self, state: tuple[float, float, float, float]) -> None:
         if self.airdata is None:

@@ -19,6 +19,7 @@ Relative items (factors on a model quantity) are deviations: the flown quantity 
 
 from __future__ import annotations
 
+import bisect
 import math
 import zlib
 from dataclasses import dataclass, field
@@ -131,12 +132,34 @@ class AltitudeProfile:
         return all(s == 0.0 for s in self.sigmas)
 
     @cached_property
-    def _table(self) -> tuple[np.ndarray, np.ndarray]:
-        return np.asarray(self.altitudes, dtype=float), np.asarray(self.sigmas, dtype=float)
+    def _table(self) -> tuple[list[float], list[float]]:
+        return [float(h) for h in self.altitudes], [float(x) for x in self.sigmas]
 
     def sigma(self, altitude: np.ndarray | float) -> np.ndarray:
         """1-sigma relative perturbation at the altitude."""
         return np.asarray(np.interp(altitude, *self._table))
+
+    def sigma_at(self, altitude: float) -> float:
+        """:meth:`sigma` at one altitude, as a float.
+
+        numpy's ``interp`` arithmetic in Python: the same value, without an array call
+        (the air data ask for it at every guidance update).
+        """
+        xs, ys = self._table
+        if altitude != altitude:  # NaN
+            return altitude
+        j = bisect.bisect_right(xs, altitude) - 1
+        if j < 0:
+            return ys[0]
+        if j >= len(xs) - 1 or xs[j] == altitude:
+            return ys[j]
+        slope = (ys[j + 1] - ys[j]) / (xs[j + 1] - xs[j])
+        value = slope * (altitude - xs[j]) + ys[j]
+        if value != value:
+            value = slope * (altitude - xs[j + 1]) + ys[j + 1]
+            if value != value and ys[j] == ys[j + 1]:
+                value = ys[j]
+        return value
 
     def draw(self, rng: np.random.Generator) -> np.ndarray:
         """X on :data:`PROFILE_GRID` (as many normal numbers as grid points, always)."""
