@@ -9,11 +9,15 @@ The slow trajectory is built once (reported apart). Then:
   Dormand-Prince step, interleaved: the ratio;
 - ``--flights`` dispersed flights (runs 0, 1, ...) flown one after the other in this process:
   the median wall time of one flight (what a worker spends per run);
-- a campaign of ``--runs`` runs into a fresh directory, ``--repeat`` times each, the
-  configurations interleaved (serial, local pool of 2 processes, Dask LocalCluster of 2
-  single-threaded worker processes started once beforehand): median wall times and the
-  speed-ups over serial, measured within the same run so that a shared machine's load
-  affects them alike.
+- a campaign of ``--runs`` runs into a fresh directory, ``--repeat`` times each: first serial
+  (in this process) and on a local pool of 2 processes, interleaved; then a Dask LocalCluster
+  of 2 single-threaded worker processes is started and the campaign run on it ``--repeat``
+  times, and once more serially with the cluster up. Median wall times and the speed-ups over
+  serial, measured within the same run so that a shared machine's load affects them alike.
+  The serial campaign runs before the cluster starts: a LocalCluster's scheduler runs in this
+  process (its event loop thread takes the interpreter from the flights), so a serial
+  campaign beside it is slower than in a process of its own (the last line measures by how
+  much). The CPU time of this process is given beside each serial wall time.
 
 The load average (``os.getloadavg``) is printed before and after: on a loaded machine the
 absolute times are longer and the ratios are the figures to compare. ``--quiet`` prints the
@@ -88,16 +92,39 @@ def main() -> None:
     ctx = CampaignContext(case, model, slow, 0, f"bench-{loaded.sha256[:8]}")
     step_ratio(case, model, slow, args.repeat, args.quiet)
     fly_run(ctx, 10_000)  # warm: compile the nominal guidance functions once
-    walls = []
+    walls, cpus = [], []
     for k in range(args.flights):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         record = fly_run(ctx, k)
         walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
         if not args.quiet:
-            print(f"  run {k}: {walls[-1]:.2f} s ({record['end']}; flight alone "
-                  f"{record['figures']['flight_wall_time_s']:.2f} s)")
+            print(f"  run {k}: {walls[-1]:.2f} s, CPU {cpus[-1]:.2f} s ({record['end']}; "
+                  f"flight alone {record['figures']['flight_wall_time_s']:.2f} s)")
     print(f"one dispersed flight: median {statistics.median(walls):.2f} s "
-          f"({min(walls):.2f}-{max(walls):.2f}) over {args.flights}")
+          f"({min(walls):.2f}-{max(walls):.2f}) over {args.flights}, CPU time median "
+          f"{statistics.median(cpus):.2f} s")
+
+    def campaign(**kw: object) -> tuple[float, float]:
+        with tempfile.TemporaryDirectory() as out:
+            c0, t0 = time.process_time(), time.perf_counter()
+            run_campaign(ctx, args.runs, Path(out), **kw)  # type: ignore[arg-type]
+            return time.perf_counter() - t0, time.process_time() - c0
+
+    times: dict[str, list[float]] = {"serial": [], "pool-2": [], "dask-2": [],
+                                     "serial, cluster up": []}
+    cpu: dict[str, list[float]] = {k: [] for k in times}
+
+    def measure(name: str, **kw: object) -> None:
+        wall, used = campaign(**kw)
+        times[name].append(wall)
+        cpu[name].append(used)
+        if not args.quiet:
+            print(f"  {name}: {wall:.1f} s (CPU of this process {used:.1f} s; {load()})")
+
+    for _ in range(args.repeat):
+        measure("serial", jobs=1)
+        measure("pool-2", jobs=2)
 
     from distributed import LocalCluster
 
@@ -105,25 +132,19 @@ def main() -> None:
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                            dashboard_address=None)
     print(f"Dask LocalCluster start: {time.perf_counter() - t0:.1f} s")
-    configs = {"serial": {"jobs": 1}, "pool-2": {"jobs": 2},
-               "dask-2": {"jobs": 2, "scheduler": cluster.scheduler_address}}
-    times: dict[str, list[float]] = {k: [] for k in configs}
     try:
-        for rep in range(args.repeat):
-            for name, kw in configs.items():
-                with tempfile.TemporaryDirectory() as out:
-                    t0 = time.perf_counter()
-                    run_campaign(ctx, args.runs, Path(out), **kw)
-                    times[name].append(time.perf_counter() - t0)
-                if not args.quiet:
-                    print(f"  repeat {rep + 1} {name}: {times[name][-1]:.1f} s ({load()})")
+        for _ in range(args.repeat):
+            measure("dask-2", jobs=2, scheduler=cluster.scheduler_address)
+        measure("serial, cluster up", jobs=1)
     finally:
         cluster.close()
     serial = statistics.median(times["serial"])
     for name, t in times.items():
         med = statistics.median(t)
+        extra = (f"; CPU of this process {statistics.median(cpu[name]):.1f} s"
+                 if name.startswith("serial") else "")
         print(f"campaign of {args.runs} runs, {name}: median {med:.1f} s "
-              f"({min(t):.1f}-{max(t):.1f}), speed-up over serial {serial / med:.2f}")
+              f"({min(t):.1f}-{max(t):.1f}), speed-up over serial {serial / med:.2f}{extra}")
     print(f"after: {load()}")
 
 
