@@ -28,4 +28,7 @@ def _slow_trajectory_cache(tmp_path_factory):
     fixture runs a command."""
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("SSTO_CACHE_DIR", str(tmp_path_factory.mktemp("ssto-cache")))
+        # the compiled functions (named by their source's digest, so safe to share) kept
+        # between sessions and test workers: compiled once per checkout, not per session
+        mp.setenv("SSTO_NATIVE_DIR", str(ROOT / ".pytest_cache" / "ssto-native"))
         yield

@@ -1,5 +1,7 @@
 """Compiled CasADi functions: machine code from the C source, cached, equal to the VM's."""
 
+import math
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -48,6 +50,7 @@ def test_slow_control_in_c_is_the_slow_control_in_the_vm(paper_case, paper_model
     v = 12.0 * float(model.atmosphere.speed_of_sound(32e3))
     energy = float(model.specific_energy(v, model.earth_radius + 32e3))
     found = {}
+    monkeypatch.delenv(cache.NATIVE_ENV, raising=False)
     for where in ("off", str(tmp_path)):
         monkeypatch.setenv(cache.CACHE_ENV, where)
         slow._COMPILED.clear()
@@ -57,3 +60,70 @@ def test_slow_control_in_c_is_the_slow_control_in_the_vm(paper_case, paper_model
     assert vm == c and vm.flight == c.flight
     if any(tmp_path.iterdir()):
         assert [p.name for p in (tmp_path / "native").iterdir()][0].startswith("slow_objective")
+
+
+def test_call_is_first_and_a_bound_input_is_kept():
+    x, y, p = ca.SX.sym("x"), ca.SX.sym("y", 2), ca.SX.sym("p", 3)
+    fn = ca.Function("f", [x, y, p], [ca.vertcat(x * p[0] + y[0], y[1] * p[2] - p[1])])
+    free = Compiled(fn)
+    bound = Compiled(fn, bound=(2.0, 3.0, 4.0))
+    assert free.call(1.5, 0.25, -1.0, 2.0, 3.0, 4.0) == tuple(
+        free.first(1.5, (0.25, -1.0), (2.0, 3.0, 4.0)))
+    assert bound.call(1.5, 0.25, -1.0) == (1.5 * 2.0 + 0.25, -1.0 * 4.0 - 3.0)
+    assert bound.call(0.0, 0.0, 1.0) == (0.0, 1.0)  # the bound values stay
+
+
+def test_flown_functions_with_the_draws_as_an_input_are_the_flown_model(paper_model, tmp_path):
+    """A campaign run's flown model: its functions, built once with the run's numbers as
+    an input (and in machine code), give the values of the same functions built on it."""
+    from ssto_cli.guidance.fast import OutputModels
+    from ssto_cli.guidance.simulate import CompiledDynamics
+    from ssto_cli.model.dispersion import flown_parameters, perturbed_model
+    from ssto_cli.model.uncertainty import PROFILE_GRID
+
+    model = paper_model
+    rng = np.random.default_rng(3)
+    y = (1500.0, 0.01, model.earth_radius + 25e3, 1.2e5)
+    u = (0.05, 0.9, 0.1)
+    for run in range(2):
+        draws = {"aerodynamics.lift": 0.03 * rng.standard_normal(),
+                 "aerodynamics.drag": 0.05 * rng.standard_normal(),
+                 "propulsion.scramjet.thrust": 0.02 * rng.standard_normal(),
+                 "propulsion.ramjet.specific_impulse": 0.01 * rng.standard_normal(),
+                 "propulsion.rocket.thrust": 0.01 * rng.standard_normal()}
+        profiles = {"density": 0.05 * rng.standard_normal(PROFILE_GRID.size),
+                    "temperature": 0.02 * rng.standard_normal(PROFILE_GRID.size)}
+        flown = perturbed_model(model, draws, profiles)
+        assert flown_parameters(flown) is not None and flown_parameters(model) is None
+        for where in (None, tmp_path):
+            dyn = CompiledDynamics(flown, where)
+            out = OutputModels(flown, where)
+            for mode in (0, 1):
+                x, uu = ca.SX.sym("x", 4), ca.SX.sym("u", 3)
+                rates = ca.Function("r", [x, uu], [ca.vertcat(*flown.rates(
+                    x[0], x[1], x[2], x[3], uu[0], uu[1], uu[2], mode))])
+                assert np.allclose(dyn.rates(mode).call(*y, *u),
+                                   np.asarray(rates(y, u)).ravel(), rtol=1e-13, atol=0)
+                step = dyn.step(mode).call(*y, *u, 0.1)
+                assert step[5] == dyn.mach.call(*step[:4])[0]
+                v, r, m, alpha = y[0], y[2], y[3], 0.05
+                fc = flown.flight_condition(v, r)
+                thrust, _ = flown.propulsion(fc, 0.9, 0.1, mode)
+                lift, drag = flown.aerodynamic_forces(fc, alpha)
+                axial, _ = flown.load_factors(thrust, lift, drag, alpha, m)
+                assert math.isclose(out.flown_axial_load(v, r, m, alpha, mode, 0.9, 0.1),
+                                    float(axial), rel_tol=1e-12)
+            energy = float(flown.specific_energy(y[0], y[2]))
+            q = out.evaluate("dynamic_pressure", y[2], energy, y[3])
+            rho = float(flown.atmosphere.density(y[2] - flown.earth_radius))
+            assert math.isclose(q.value, rho * (energy + flown.mu / y[2]), rel_tol=1e-12)
+
+
+def test_sigma_at_is_numpys_interp():
+    from ssto_cli.model.uncertainty import AltitudeProfile
+
+    p = AltitudeProfile((0.0, 10e3, 30e3, 90e3), (0.015, 0.01, 0.05, 0.15))
+    xs = np.concatenate([np.random.default_rng(0).uniform(-2e4, 1.2e5, 2000),
+                         [0.0, 10e3, 30e3, 90e3, 9e4 + 1e-9, -np.inf, np.inf]])
+    assert all(p.sigma_at(float(x)) == float(p.sigma(float(x))) for x in xs)
+    assert AltitudeProfile((0.0,), (0.03,)).sigma_at(5.0) == 0.03

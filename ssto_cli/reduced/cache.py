@@ -48,11 +48,14 @@ from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.reduced.reduce import ReducedTrajectory, reduced_trajectory
 from ssto_cli.results.record import package_digest
 
-__all__ = ["CACHE_ENV", "cache_directory", "cached_reduced_trajectory", "native_directory",
+__all__ = ["CACHE_ENV", "NATIVE_ENV", "cache_directory", "cached_reduced_trajectory", "native_directory",
            "trajectory_digest"]
 
 CACHE_ENV = "SSTO_CACHE_DIR"
 """Environment variable naming the cache directory; ``off`` switches the cache off."""
+NATIVE_ENV = "SSTO_NATIVE_DIR"
+"""Environment variable naming the directory of the compiled functions (default: the cache
+directory's ``native``)."""
 FORMAT = "slow-trajectory-1"
 """Version of the entries' layout (part of the digest)."""
 _PACKAGES: tuple[str, ...] | None = None
@@ -69,12 +72,18 @@ def cache_directory() -> Path | None:
 
 
 def native_directory() -> Path | None:
-    """Where the slow control's compiled Eq. (21) is kept: ``native`` in the cache directory.
+    """Where the compiled functions are kept: ``native`` in the cache directory.
 
-    None when the cache is off (the slow control then runs in CasADi's virtual machine).
+    The slow control's Eq. (21) and the guided flight's functions
+    (:mod:`ssto_cli.guidance.functions`). ``$SSTO_NATIVE_DIR``, if set, names another place
+    (the libraries are named by the digest of their source, so any number of caches can share
+    one). None when the cache is off (the functions then run in CasADi's virtual machine).
     """
     directory = cache_directory()
-    return None if directory is None else directory / "native"
+    if directory is None:
+        return None
+    other = os.environ.get(NATIVE_ENV)
+    return Path(other) if other else directory / "native"
 
 
 @lru_cache(maxsize=1)
