@@ -85,7 +85,7 @@ def test_flown_functions_with_the_draws_as_an_input_are_the_flown_model(paper_mo
     rng = np.random.default_rng(3)
     y = (1500.0, 0.01, model.earth_radius + 25e3, 1.2e5)
     u = (0.05, 0.9, 0.1)
-    for run in range(2):
+    for _ in range(2):  # two runs: the second reuses the functions with its own numbers
         draws = {"aerodynamics.lift": 0.03 * rng.standard_normal(),
                  "aerodynamics.drag": 0.05 * rng.standard_normal(),
                  "propulsion.scramjet.thrust": 0.02 * rng.standard_normal(),

@@ -48,7 +48,8 @@ from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.reduced.reduce import ReducedTrajectory, reduced_trajectory
 from ssto_cli.results.record import package_digest
 
-__all__ = ["CACHE_ENV", "NATIVE_ENV", "cache_directory", "cached_reduced_trajectory", "native_directory",
+__all__ = ["CACHE_ENV", "NATIVE_ENV", "cache_directory", "cached_reduced_trajectory",
+           "native_directory",
            "trajectory_digest"]
 
 CACHE_ENV = "SSTO_CACHE_DIR"
