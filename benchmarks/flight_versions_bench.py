@@ -2,6 +2,7 @@
 
 Usage: python benchmarks/flight_versions_bench.py OLD_TREE [--case configs/paper-tracker.yaml]
        [--repeat 3] [--flights 3] [--campaign configs/montecarlo/paper-tracker.yaml]
+       [--campaign-both]
 
 OLD_TREE is an unpacked earlier version of the repository (``git archive REV | tar -x -C
 DIR``), run with the same Python through PYTHONPATH. Each repeat starts one process per tree,
@@ -9,7 +10,9 @@ alternately; the process builds the case's slow trajectory once (not timed), fli
 nominal flight once to compile, then ``--flights`` more, each timed (wall and CPU of the
 process). With ``--campaign`` each process of this tree also flies runs 0 .. flights-1 of
 that campaign config (dispersed, with its sensors; this tree only, since an earlier tree may
-not know the config's settings).
+not know the config's settings; with ``--campaign-both`` the earlier tree too, for the ratio).
+Each tree has a cache directory of its own for the run (a temporary one: the compiled
+functions are built by the untimed first flight; no slow trajectory is read from it).
 
 Prints per tree the median wall and CPU time of one flight, their ratio (this / earlier), and
 the load average before and after. Ratios measured within one run are comparable on a loaded
@@ -24,6 +27,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 NEW = Path(__file__).resolve().parents[1]
@@ -73,8 +77,10 @@ def load() -> str:
     return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
-def run(tree: Path, case: str, flights: int, campaign: str) -> dict[str, list[list[float]]]:
-    env = dict(os.environ, PYTHONPATH=str(tree), SSTO_CACHE_DIR="off")
+def run(tree: Path, case: str, flights: int, campaign: str, cache: Path
+        ) -> dict[str, list[list[float]]]:
+    env = dict(os.environ, PYTHONPATH=str(tree), SSTO_CACHE_DIR=str(cache))
+    env.pop("SSTO_NATIVE_DIR", None)
     res = subprocess.run([sys.executable, "-c", CHILD, case, str(flights), campaign],
                          cwd=tree, env=env, capture_output=True, text=True, check=True)
     return json.loads(res.stdout.strip().splitlines()[-1])
@@ -87,12 +93,16 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--flights", type=int, default=3)
     ap.add_argument("--campaign", default="")
+    ap.add_argument("--campaign-both", action="store_true")
     args = ap.parse_args()
+    caches = tempfile.TemporaryDirectory()
     print(f"before: {load()}")
     times: dict[str, dict[str, list[list[float]]]] = {"old": {}, "new": {}}
     for rep in range(args.repeat):
         for name, tree in (("old", args.old.resolve()), ("new", NEW)):
-            out = run(tree, args.case, args.flights, args.campaign if name == "new" else "")
+            out = run(tree, args.case, args.flights,
+                      args.campaign if name == "new" or args.campaign_both else "",
+                      Path(caches.name, name))
             for kind, rows in out.items():
                 times[name].setdefault(kind, []).extend(rows)
             nominal = out["nominal"]
@@ -108,6 +118,10 @@ def main() -> None:
                   f"({len(times[name][kind])} flights)")
     (wo, co), (wn, cn) = med["old"]["nominal"], med["new"]["nominal"]
     print(f"nominal flight, this / earlier: wall {wn / wo:.2f}, CPU {cn / co:.2f}")
+    if "dispersed" in med["old"] and "dispersed" in med["new"]:
+        (wo, co), (wn, cn) = med["old"]["dispersed"], med["new"]["dispersed"]
+        print(f"dispersed flight, this / earlier: wall {wn / wo:.2f}, CPU {cn / co:.2f}")
+    caches.cleanup()
     print(f"after: {load()}")
 
 
