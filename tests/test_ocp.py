@@ -228,6 +228,39 @@ def test_warm_start_on_the_same_mesh_takes_fewer_iterations():
     assert warm.final_time == pytest.approx(cold.final_time, rel=1e-8)
 
 
+def test_a_warm_start_at_the_optimum_returns_it_and_one_short_of_it_iterates(monkeypatch):
+    # on the same mesh IPOPT is first checked at 0 iterations (no exact Hessian built): at the
+    # optimum that is the answer; from a point short of it, the full solve follows
+    from ssto_cli.ocp import refine
+
+    calls: list[tuple[int, str]] = []
+    real = refine.solve_nlp
+
+    def spy(tp, z0, options, *lam):
+        calls.append((options.max_iterations, options.extra.get("hessian_approximation", "")))
+        return real(tp, z0, options, *lam)
+
+    monkeypatch.setattr(refine, "solve_nlp", spy)
+    problem = _brachistochrone()
+    guess = ocp.PhaseGuess(
+        np.array([0.0, 2.0]), np.array([[0, 10], [0, -5], [0, 9.9]], float), np.full((1, 2), 1.5)
+    )
+    kw = {"segments": 20, "max_refinements": 0, "tolerance": 1.0}
+    cold = ocp.solve(problem, [guess], **kw)
+    calls.clear()
+    again = ocp.solve(problem, [guess], warm=cold, **kw)
+    assert again.success and again.iterations == 0
+    assert np.array_equal(again.z, cold.z)
+    assert calls == [(0, "limited-memory")], "the check alone, the exact Hessian never built"
+    short = ocp.solve(problem, [guess], options=ocp.SolverOptions(max_iterations=3), **kw)
+    assert not short.success
+    calls.clear()
+    resumed = ocp.solve(problem, [guess], warm=short, **kw)
+    assert calls == [(0, "limited-memory"), (3000, "")]
+    assert resumed.success and resumed.iterations > 0
+    assert resumed.objective == pytest.approx(cold.objective, rel=1e-8)
+
+
 def test_starts_on_one_mesh_share_the_nlp_and_stay_independent():
     """A multi-start builds the NLP once; each start's solve is its own (not the last one's)."""
     problem = _brachistochrone()
