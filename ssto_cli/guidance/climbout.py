@@ -377,18 +377,21 @@ class ClimbOutResult:
 
 def _measured_drag_scale(model: AscentModel, flown: AscentModel, state: np.ndarray,
                          alpha: float, previous: float, period: float,
-                         time_constant: float = 5.0) -> float:
+                         time_constant: float = 5.0, reset: bool = False) -> float:
     """Flown drag over the model's at the state (an accelerometer on the coast), low-passed.
 
     On the coast the specific force along the velocity is the drag over the mass; divided by
     the model's it gives the factor between the flown air and the model's. Where the model's
-    drag is under 1 N (the edge) the previous value is kept.
+    drag is under 1 N (the edge) the previous value is kept; ``reset`` takes the measurement
+    unfiltered (the first one).
     """
     v, _, r, _ = (float(x) for x in state)
     d_model = float(model.aerodynamic_forces(model.flight_condition(v, r), alpha)[1])
     if d_model < 1.0:
         return previous
     d_flown = float(flown.aerodynamic_forces(flown.flight_condition(v, r), alpha)[1])
+    if reset:
+        return d_flown / d_model
     return _low_pass(previous, d_flown / d_model, period, time_constant)
 
 
@@ -404,12 +407,18 @@ def _low_pass(previous: float, value: float, period: float, time_constant: float
     return previous + min(1.0, period / time_constant) * (value - previous)
 
 
-def _coast_law(cache: dict[float, ClimbOutLaw], model: AscentModel, case: Case, mode: int,
-               gamma_c: float, drag_scale: float) -> ClimbOutLaw:
-    """The law on the model with its lift and drag scaled by the measured factor (to 0.25 %)."""
-    key = round(drag_scale / 0.0025) * 0.0025
+def _coast_law(cache: dict[tuple[float, float], ClimbOutLaw], model: AscentModel, case: Case,
+               mode: int, gamma_c: float, scale: float, drag: float | None = None
+               ) -> ClimbOutLaw:
+    """The law on the model with its lift scaled by ``scale`` and its drag by ``drag``.
+
+    ``drag`` defaults to ``scale`` (the measured factor); both are rounded to 0.25 %.
+    """
+    key = (round(scale / 0.0025) * 0.0025,
+           round((scale if drag is None else drag) / 0.0025) * 0.0025)
     if key not in cache:
-        scaled = model if key == 1.0 else dispersed_model(model, Dispersion(lift=key, drag=key))
+        scaled = model if key == (1.0, 1.0) else dispersed_model(
+            model, Dispersion(lift=key[0], drag=key[1]))
         cache[key] = ClimbOutLaw(scaled, case, mode, gamma_c)
     return cache[key]
 
@@ -474,42 +483,61 @@ def climb_out(case: Case, model: AscentModel, flown: AscentModel, start: np.ndar
                      math.nan, math.nan, math.nan))
 
     r_cut = r_target - co.cutoff_margin
+    least_drag = 1.0 - co.cutoff_drag_margin
     drag_scale = 1.0
-    coast_laws: dict[float, ClimbOutLaw] = {}
+    relit = 0
+    coast_laws: dict[tuple[float, float], ClimbOutLaw] = {}
     while True:
-        if powered:  # air data: the flown density over the model's
+        if powered:  # air data: the flown density over the model's; the cut on the least drag
             drag_scale = _low_pass(drag_scale, _density_ratio(model, flown, y), period)
-            coast = _coast_law(coast_laws, model, case, mode, law.gamma_c, drag_scale)
+            coast = _coast_law(coast_laws, model, case, mode, law.gamma_c, drag_scale,
+                               drag_scale * least_drag)
             predicted = coast.coast_apogee(y)
             if predicted >= r_cut:
                 powered, cutoff = False, t
         if not powered:  # accelerometers: the flown drag over the model's
+            # the first coast cycle takes the measurement as it is: the estimate under power
+            # (air data) is of the density alone, not of the drag
             drag_scale = _measured_drag_scale(model, flown, y, law.alpha_range[0], drag_scale,
-                                              period)
+                                              period, reset=cutoff == t)
             coast = _coast_law(coast_laws, model, case, mode, law.gamma_c, drag_scale)
             predicted = coast.coast_apogee(y)
+            if predicted < law.edge:  # the coast would fall back: the engines relit
+                powered, relit = True, relit + 1
+                coast = _coast_law(coast_laws, model, case, mode, law.gamma_c, drag_scale,
+                                   drag_scale * least_drag)
+                predicted = coast.coast_apogee(y)
         if powered:
             alpha, eta_ab, eta_r, lift, sat = law.powered_controls(y)
         else:
             alpha, eta_ab, eta_r, lift, sat = law.alpha_range[0], 0.0, 0.0, 0.0, -1
             if predicted < r_target - 0.25 * tol:  # vernier: raise the apogee to the orbit
-                eta_r = co.vernier_throttle
+                # ... as predicted with the least drag, so it ends low-biased; lit again
+                # when that prediction is a quarter of the tolerance short, as the drag left
+                # to the edge (so the bias) shrinks
+                vernier = _coast_law(coast_laws, model, case, mode, law.gamma_c, drag_scale,
+                                     drag_scale * least_drag)
+                vernier_before = vernier.coast_apogee(y)
+                if vernier_before < r_target - 0.25 * tol:
+                    eta_r = co.vernier_throttle
         record(t, y, alpha, eta_ab, eta_r, lift, sat, predicted)
         if t - t0 >= t_max:
             end, message = "time_limit", f"climb-out time limit {t_max:.0f} s reached"
             break
         span = period
+        cut_inside = False  # the cut (or the vernier's end) set inside this cycle
         if powered or eta_r > 0.0:
             # the cycle ahead predicted: the cut (or the vernier's end) inside it if it crosses
             if powered:
                 pred, cutter, target = coast.powered_interval(y, period), coast, r_cut
             else:
-                pred = coast.held_interval(y, period, (alpha, eta_ab, eta_r))
-                cutter, target = coast, r_target
+                pred = vernier.held_interval(y, period, (alpha, eta_ab, eta_r))
+                cutter, target = vernier, r_target
             if pred.status == 0:
-                frac = cutter.cutoff_fraction(pred, period, predicted, target)
+                frac = cutter.cutoff_fraction(pred, period,
+                                              predicted if powered else vernier_before, target)
                 if frac is not None:
-                    span = max(frac, 1e-3)
+                    span, cut_inside = max(frac, 1e-3), True
         rhs = _held(flown_law.dynamics.rates(mode), (alpha, eta_ab, eta_r))
         t_next = t + span
         span = t_next - t  # the step as the integrator sees it (t + span rounds)
@@ -522,10 +550,10 @@ def climb_out(case: Case, model: AscentModel, flown: AscentModel, start: np.ndar
             end = ("edge", "fell", "propellant")[k]
             break
         t, y = float(sol.t[-1]), sol.y[:, -1]
-        if span < period and powered:
+        if cut_inside and powered:
             powered, cutoff = False, t
     samples = {n: np.array([row[i] for row in rows], float) for i, n in enumerate(_SAMPLE_NAMES)}
-    figures: dict[str, float] = {"measured_drag_scale": drag_scale}
+    figures: dict[str, float] = {"measured_drag_scale": drag_scale, "relights": float(relit)}
     if end == "edge":
         figures.update(insertion(model, case, y))
         err = figures["apogee_error_m"]

@@ -528,6 +528,7 @@ class ClimbOutConfig(_Section):
     time_limit: PositiveDuration = 1500.0
     handover_interval: PositiveDuration = 10.0
     cutoff_margin: NonNegativeLength = 3.0 * 1852.0
+    cutoff_drag_margin: Annotated[float, Field(ge=0.0, lt=1.0, allow_inf_nan=False)] = 0.15
 
     @field_validator("flight_path_angles")
     @classmethod
@@ -853,6 +854,7 @@ class CaseConfig(_Section):
                     time_limit=g.climbout.time_limit,
                     handover_interval=g.climbout.handover_interval,
                     cutoff_margin=g.climbout.cutoff_margin,
+                    cutoff_drag_margin=g.climbout.cutoff_drag_margin,
                 ),
             ),
             numerics=domain.Numerics(

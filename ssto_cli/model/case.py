@@ -258,6 +258,10 @@ class ClimbOut:
     cutoff_margin
         The engines are cut when the predicted apogee is this far below the orbit, m; the
         coast's vernier, predicting with the measured drag, raises it to the orbit.
+    cutoff_drag_margin
+        The cut is predicted with the drag this fraction below the measured one (the least
+        drag the flown vehicle may have), so a vehicle with less drag than measured under
+        power still reaches the edge below the orbit.
     """
 
     start: str = "slow-end"
@@ -270,6 +274,7 @@ class ClimbOut:
     time_limit: float = 1500.0
     handover_interval: float = 10.0
     cutoff_margin: float = 3.0 * 1852.0
+    cutoff_drag_margin: float = 0.15
 
 
 @dataclass(frozen=True)
