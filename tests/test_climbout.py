@@ -177,3 +177,48 @@ def test_a_tracking_failure_after_the_predicted_handover_is_not_flown(monkeypatc
     slow = types.SimpleNamespace(
         flight_condition=lambda v, r: types.SimpleNamespace(mach=case.target.final_mach - 1))
     assert co.handover_samples(case, None, slow, False, samples) is None
+
+
+# A climb-out start of the orbit campaign on the default vehicle (run 12 of
+# configs/montecarlo/paper-tracker-orbit.yaml, seed 0: the hand-over at M 22.0, t = 1018.6 s):
+# V, gamma, r, m and the air-breathing mode.
+RUN12_START = np.array([7416.0853766072905, 0.0024284289590890138, 6428697.164541921,
+                        61363.79329479067])
+
+
+@pytest.fixture(scope="module")
+def default_vehicle():
+    case = load_case(CONFIGS / "paper-tracker-orbit.yaml").case
+    return case, AscentModel(case.vehicle, standard_atmosphere())
+
+
+def test_a_climb_out_whose_cycle_times_round_is_not_cut_short(default_vehicle):
+    # from t = 1018.6 s, (t + 1 s) - t is below 1 s at the sixth cycle: the law read that as
+    # a cut set inside the cycle, cut the engines at 7,468 m/s and fell back into the
+    # atmosphere (run 12 of the orbit campaign); the cut is where the apogee reaches the orbit
+    from ssto_cli.guidance.climbout import climb_out
+
+    case, model = default_vehicle
+    r = climb_out(case, model, model, RUN12_START, 1018.6, 1)
+    assert r.success and r.end == "orbit", r.message
+    assert abs(r.figures["apogee_error_m"]) < NMI / 2
+    assert r.cutoff_time_s > 1060.0
+    assert r.figures["relights"] == 0.0
+
+
+def test_a_vehicle_with_less_drag_than_measured_under_power_ends_below_the_orbit(
+        default_vehicle):
+    # 8 % less drag than the model (the campaign's 3-sigma): air data under power see the
+    # model's density, so the predictor's drag is 8 % high; cutting on the measured drag
+    # left the apogee 862 m high (which nothing can lower). The cut on the least drag
+    # (15 % below the measured) and the vernier that tops up on the coast end it low-biased.
+    from ssto_cli.guidance.climbout import climb_out
+    from ssto_cli.model.case import Dispersion
+    from ssto_cli.model.dispersion import dispersed_model
+
+    case, model = default_vehicle
+    flown = dispersed_model(model, Dispersion(drag=0.92))
+    r = climb_out(case, model, flown, RUN12_START, 1000.0, 1)
+    assert r.success, r.message
+    assert -NMI / 2 < r.figures["apogee_error_m"] < 0.1 * NMI
+    assert r.figures["measured_drag_scale"] == pytest.approx(0.92, abs=0.005)

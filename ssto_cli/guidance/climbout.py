@@ -22,11 +22,15 @@ multiburn ascent planning and guidance", JGCD 31(6), 2008), applied to a zoom cl
   edge and takes the apogee of the Keplerian orbit there; the engines burn while that apogee
   is below the orbit and are cut when it reaches it, at the time inside the cycle where the
   predicted apogee crosses the orbit (predicted over the cycle with the design model);
-* **vernier**: the engines are cut a margin short of the orbit; on the coast the rocket at low
-  throttle raises the predicted apogee to the orbit (an apogee left high cannot be lowered);
+* **vernier**: the engines are cut a margin short of the orbit, predicted with the least drag
+  the vehicle may have (the measured factor less ``cutoff_drag_margin``); on the coast the
+  rocket at low throttle raises the apogee predicted on that least drag to the orbit, lit again
+  as the drag left to the edge shrinks, so the apogee ends on the orbit from below (an apogee
+  left high cannot be lowered);
 * **measured air**: the predictor's lift and drag are scaled by the flown-over-model factor
   measured by air data (dynamic pressure) under power and by the accelerometers (drag) on the
-  coast;
+  coast, whose first measurement is taken as it is;
+* **relight**: a coast predicted to fall back before the edge relights the engines;
 * **climb angle**: chosen once, at the start of the climb-out, among the case's candidates
   by the predicted mass in orbit (the whole climb-out predicted under the law for each).
 
