@@ -29,10 +29,10 @@ def _slow_trajectory_cache(tmp_path_factory):
     fixture runs a command.
 
     Under pytest-xdist it is one directory for all the workers of the run (in the run's base
-    directory, the parent of each worker's own): a slow trajectory or the compiled Eq. (21)
-    is computed by the first worker that needs it and read by the others. The cache is safe
-    for that: entries are keyed by the digest of everything they depend on and renamed into
-    place whole (ssto_cli.reduced.cache, ssto_cli.numerics.compiled.native).
+    directory, the parent of each worker's own): a slow trajectory is computed by the first
+    worker that needs it and read by the others. The cache is safe for that: entries are keyed
+    by the digest of everything they depend on and renamed into place whole
+    (ssto_cli.reduced.cache).
     """
     if os.environ.get("PYTEST_XDIST_WORKER"):
         where = tmp_path_factory.getbasetemp().parent / "ssto-cache"
@@ -41,6 +41,9 @@ def _slow_trajectory_cache(tmp_path_factory):
         where = tmp_path_factory.mktemp("ssto-cache")
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("SSTO_CACHE_DIR", str(where))
+        # the compiled functions (named by their source's digest, so safe to share) kept
+        # between sessions and test workers: compiled once per checkout, not per session
+        mp.setenv("SSTO_NATIVE_DIR", str(ROOT / ".pytest_cache" / "ssto-native"))
         yield
 
 

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from ssto_cli.guidance.airdata import AirData, AirDataErrors
 from ssto_cli.guidance.fast import (
@@ -44,6 +45,7 @@ from ssto_cli.guidance.fast import (
     SlowReference,
 )
 from ssto_cli.model.case import Case
+from ssto_cli.model.dispersion import flown_parameters
 from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.reduced.reduce import SlowManifold, SlowPoint
 
@@ -69,9 +71,11 @@ _MEASURED = {"dynamic_pressure", "heating"}
 """Outputs an air-data system measures (the level axial load is a model quantity)."""
 
 
-@dataclass(frozen=True)
-class Decision:
-    """What the supervisor set at an update and holds until the next."""
+class Decision(NamedTuple):
+    """What the supervisor set at an update and holds until the next.
+
+    A named tuple (made at every guidance update: cheaper than a frozen dataclass).
+    """
 
     controller: str
     mode: int
@@ -87,9 +91,8 @@ class Decision:
         return self.eta_ab if self.eta_ab_plan is None else self.eta_ab_plan
 
 
-@dataclass(frozen=True)
-class Command:
-    """The guidance law's output at one state."""
+class Command(NamedTuple):
+    """The guidance law's output at one state (a tuple, as :class:`Decision`)."""
 
     alpha: float
     """Angle of attack flown (clipped to the limits), rad."""
@@ -144,10 +147,18 @@ class Guidance:
         g = self.case.guidance
         if g.output != "active" and g.output not in OUTPUTS:
             raise ValueError(f"unknown guidance output {g.output!r}")
-        self.outputs = OutputModels(self.model)
-        self.measured = (OutputModels(self.measurement_model)
-                         if g.measured_outputs and self.measurement_model is not None else None)
-        self.inverter = LiftInverter(self.model)
+        # the guidance's own model is the same in every flight of the case: its functions in
+        # machine code, compiled once into the cache; the flown one's too where they serve
+        # every run of a campaign (ssto_cli.guidance.functions), else the VM's
+        from ssto_cli.reduced.cache import native_directory
+
+        where = native_directory()
+        self.outputs = OutputModels(self.model, where)
+        flown = self.measurement_model
+        self.measured = (OutputModels(flown, where if flown is self.model
+                                      or flown_parameters(flown) is not None else None)
+                         if g.measured_outputs and flown is not None else None)
+        self.inverter = LiftInverter(self.model, where)
         if (self.measured is not None and self.case.dispersions is not None
                 and (g.air_data_fusion or g.limit_margin > 0.0)):
             self.airdata = AirData(AirDataErrors.from_dispersions(self.case.dispersions),
@@ -252,7 +263,8 @@ class Guidance:
 
     def held_limit(self, name: str) -> float:
         """The value the guidance holds limit ``name`` at (below it by the margin, if any)."""
-        return self._held.get(name, self.case.constraints.by_name(name).limit)
+        held = self._held.get(name)
+        return held if held is not None else self.case.constraints.by_name(name).limit
 
     def _update_held(self, state: tuple[float, float, float, float]) -> None:
         if self.airdata is None:
