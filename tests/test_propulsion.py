@@ -607,5 +607,5 @@ def test_deck_from_raw_is_the_same_arithmetic_in_numpy_and_casadi(vehicle):
     fn = ca.Function("deck", s, list(eng.deck_from_raw(*s)))
     for k in range(n):
         t_ca, i_ca = fn(raw[k], raw[n + k], mach, rho, a)
-        np.testing.assert_allclose(np.ravel(t_ca), thrust[k], rtol=1e-14, atol=1e-9)
-        np.testing.assert_allclose(np.ravel(i_ca), isp[k], rtol=1e-14)
+        np.testing.assert_allclose(t_ca.full().ravel(), thrust[k], rtol=1e-14, atol=1e-9)
+        np.testing.assert_allclose(i_ca.full().ravel(), isp[k], rtol=1e-14)
