@@ -36,12 +36,15 @@ NATIVE_FLAGS = ("-O2", "-shared", "-fPIC")
 def native(function: ca.Function, directory: Path | None) -> ca.Function:
     """The function as machine code: CasADi's C source, compiled once into ``directory``.
 
-    CasADi generates the function's C source (``CodeGenerator``, about 10 ms); the C
-    compiler (``$CC``, else ``cc``) compiles it with :data:`NATIVE_FLAGS` to a shared library
-    in ``directory`` named by the SHA-256 of the source, the compiler and the flags, written
-    under a temporary name and renamed into place (a concurrent process sees a whole library
-    or none); later processes load it (``casadi.external``) in about a millisecond. The
-    values are CasADi's virtual machine's: the same operations in the same order, in C.
+    The library in ``directory`` is named by the SHA-256 of the function's serialized form
+    (``Function.serialize``, which determines it, and is about 5 times cheaper to make than
+    its C source: 9 ms against 50 ms for the level axial load), the compiler, the flags, the
+    machine and the CasADi version. A process that finds it loads it (``casadi.external``)
+    in about a millisecond; otherwise CasADi generates the function's C source
+    (``CodeGenerator``) and the C compiler (``$CC``, else ``cc``) compiles it with
+    :data:`NATIVE_FLAGS`, written under a temporary name and renamed into place (a
+    concurrent process sees a whole library or none). The values are CasADi's virtual
+    machine's: the same operations in the same order, in C.
 
     Returns ``function`` itself (evaluated by CasADi's virtual machine) when ``directory``
     is None, or when there is no C compiler or the compilation or loading fails.
@@ -53,15 +56,17 @@ def native(function: ca.Function, directory: Path | None) -> ca.Function:
         return function
     name = function.name()
     try:
+        h = hashlib.sha256(function.serialize().encode())
+        for part in (compiler, *NATIVE_FLAGS, platform.machine(), ca.__version__):
+            h.update(b"\0" + part.encode())
+        library = directory / f"{name}-{h.hexdigest()[:32]}.so"
+        if library.exists():
+            return ca.external(name, str(library))
         with tempfile.TemporaryDirectory() as tmp:
             gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
             gen.add(function)
             gen.generate(tmp + os.sep)
             source = Path(tmp, f"{name}.c")
-            h = hashlib.sha256(source.read_bytes())
-            for part in (compiler, *NATIVE_FLAGS, platform.machine(), ca.__version__):
-                h.update(b"\0" + part.encode())
-            library = directory / f"{name}-{h.hexdigest()[:32]}.so"
             if not library.exists():
                 directory.mkdir(parents=True, exist_ok=True)
                 fd, partial = tempfile.mkstemp(dir=directory, suffix=".so.partial")
