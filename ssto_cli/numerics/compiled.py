@@ -38,9 +38,9 @@ def native(function: ca.Function, directory: Path | None) -> ca.Function:
 
     The library in ``directory`` is named by the SHA-256 of the function's serialized form
     (``Function.serialize``, which determines it, and is about 5 times cheaper to make than
-    its C source: 9 ms against 50 ms for the level axial load), the compiler, the flags, the
-    machine and the CasADi version. A process that finds it loads it (``casadi.external``)
-    in about a millisecond; otherwise CasADi generates the function's C source
+    its C source: 8.4 ms against 49 ms for the level axial load, quiet machine), the compiler,
+    the flags, the machine and the CasADi version. A process that finds it loads it
+    (``casadi.external``) in about a millisecond; otherwise CasADi generates the function's C source
     (``CodeGenerator``) and the C compiler (``$CC``, else ``cc``) compiles it with
     :data:`NATIVE_FLAGS`, written under a temporary name and renamed into place (a
     concurrent process sees a whole library or none). The values are CasADi's virtual
