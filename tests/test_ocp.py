@@ -378,10 +378,10 @@ def test_solver_options_route_casadi_options_to_casadi():
         ocp.SolverOptions(map_threads=0)
 
 
-def _hessians(problem, transcription, segments, z_guess):
+def _hessians(problem, transcription, segments, z_guess, jacobians=None):
     import casadi as ca
 
-    from ssto_cli.ocp.hessian import assembled_hessian
+    from ssto_cli.ocp.hessian import assembled_hessian, assembled_jacobian
 
     tp = ocp.transcribe(problem, transcription, [ocp.uniform_mesh(s) for s in segments])
     solver = ca.nlpsol("h", "ipopt", tp.nlp, {"ipopt": {"print_level": 0, "sb": "yes"},
@@ -391,16 +391,25 @@ def _hessians(problem, transcription, segments, z_guess):
     lam = rng.standard_normal(tp.nlp["g"].numel())
     exact = solver.get_function("nlp_hess_l")(z, [], 0.7, lam)
     mine = assembled_hessian(tp)
+    if jacobians is not None:  # (constraints, Jacobian): CasADi's and the assembled ones
+        g, jac = solver.get_function("nlp_jac_g")(z, [])
+        jacobians.append((np.array(g), np.array(ca.densify(jac))))
+        g, jac = assembled_jacobian(tp)(z, [])
+        jacobians.append((np.array(g), np.array(ca.densify(jac))))
     return (None if mine is None else np.array(ca.densify(mine(z, [], 0.7, lam))),
             np.array(ca.densify(exact)))
 
 
 @pytest.mark.parametrize("transcription", [ocp.SeparatedHermiteSimpson(), ocp.Trapezoid()])
 def test_assembled_hessian_is_casadis_exact_one(transcription):
-    """Per-point Hessians assembled equal CasADi's Hessian of the whole Lagrangian."""
+    """Per-point derivatives assembled equal CasADi's Hessian of the Lagrangian and Jacobian."""
     sh = _shuttle()
-    mine, exact = _hessians(sh.problem(), transcription, [12], [sh.guess()])
+    jacobians: list = []
+    mine, exact = _hessians(sh.problem(), transcription, [12], [sh.guess()], jacobians)
     np.testing.assert_allclose(mine, exact, rtol=1e-9, atol=1e-9 * np.abs(exact).max())
+    (g_ref, j_ref), (g, j) = jacobians
+    np.testing.assert_allclose(g, g_ref, rtol=1e-12, atol=1e-12 * np.abs(g_ref).max())
+    np.testing.assert_allclose(j, j_ref, rtol=1e-9, atol=1e-9 * np.abs(j_ref).max())
     # path constraints, a running cost and control smoothing
     ell = 1.0 / 9.0
     path = (ocp.PathConstraint("position", lambda x, u: x[0] ** 2, upper=ell, scale=ell),)
@@ -408,8 +417,13 @@ def test_assembled_hessian_is_casadis_exact_one(transcription):
     phase = type(phase)(**{**phase.__dict__, "control_smoothing": 0.1,
                            "lagrange": lambda x, u: 0.5 * u[0] ** 2 * (1 + x[1] ** 2)})
     problem = ocp.Problem((phase,), objective=lambda e: 0)
-    mine, exact = _hessians(problem, transcription, [6], [_line_guess([0, 1], [0, -1])])
+    jacobians = []
+    mine, exact = _hessians(problem, transcription, [6], [_line_guess([0, 1], [0, -1])],
+                            jacobians)
     np.testing.assert_allclose(mine, exact, rtol=1e-9, atol=1e-12)
+    (g_ref, j_ref), (g, j) = jacobians
+    np.testing.assert_allclose(g, g_ref, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(j, j_ref, rtol=1e-9, atol=1e-12)
 
 
 def test_assembled_hessian_solves_alike_and_declines_the_compressed_form():

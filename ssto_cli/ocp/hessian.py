@@ -25,13 +25,14 @@ or None when the transcription is not linear in its points.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-__all__ = ["assembled_hessian"]
+__all__ = ["assembled_hessian", "assembled_jacobian", "point_functions"]
 
 
 @dataclass
@@ -48,23 +49,52 @@ def _sparsity_triplets(sp: ca.Sparsity) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
 
 
+Compiler = Callable[[ca.Function], ca.Function]
+
+_POINT_FUNCTIONS: dict[tuple[int, int], tuple[Any, ...]] = {}
+"""Per-point functions by (point function, compiler): a phase's are the same on every mesh."""
+
+
+def point_functions(fn: ca.Function, compiler: Compiler | None = None
+                    ) -> tuple[ca.Function, ca.Function]:
+    """(jacobian, hessian) of the point function ``fn(x, u) -> (f, g, L)`` at one point.
+
+    At a point y = (x, u): ``jacobian(y)`` gives the outputs stacked and their dense
+    Jacobian in y; ``hessian(y, w)`` the dense Hessian in y of w' (outputs). Built once per
+    point function (and passed once through ``compiler``), then kept.
+    """
+    key = (id(fn), id(compiler))
+    hit = _POINT_FUNCTIONS.get(key)
+    if hit is not None and hit[0] is fn and hit[1] is compiler:
+        return hit[2], hit[3]
+    nx, nu = fn.size1_in(0), fn.size1_in(1)
+    y = ca.SX.sym("y", nx + nu)
+    outs = fn(y[:nx], y[nx:])
+    stacked = ca.vertcat(*[ca.vec(o) for o in outs])
+    w = ca.SX.sym("w", stacked.numel())
+    hess, _ = ca.hessian(ca.dot(w, stacked), y)
+    jac = ca.jacobian(stacked, y)
+    jacobian = ca.Function(f"{fn.name()}_pj", [y], [stacked, ca.densify(jac)])
+    hessian = ca.Function(f"{fn.name()}_ph", [y, w], [ca.densify(hess)])
+    if compiler is not None:
+        jacobian, hessian = compiler(jacobian), compiler(hessian)
+    _POINT_FUNCTIONS[key] = (fn, compiler, jacobian, hessian)
+    return jacobian, hessian
+
+
 class _PointBlock:
     """One recorded map: its point functions' derivatives and where they land in z."""
 
-    def __init__(self, rec: _Record, z: Any, nz: int, p_offset: int) -> None:
+    def __init__(self, rec: _Record, z: Any, nz: int, p_offset: int,
+                 compiler: Compiler | None = None) -> None:
         fn = rec.fn
         nx, nu = fn.size1_in(0), fn.size1_in(1)
         self.n, self.ny = rec.n, nx + nu
         self.p_offset = p_offset
         self.n_out = rec.sym.shape[0]
-        y = ca.SX.sym("y", self.ny)
-        w = ca.SX.sym("w", self.n_out)
-        outs = fn(y[:nx], y[nx:])
-        stacked = ca.vertcat(*[ca.vec(o) for o in outs])
-        hess, _ = ca.hessian(ca.dot(w, stacked), y)
-        jac = ca.jacobian(stacked, y)
-        self.values = ca.Function("pv", [y], [stacked]).map(self.n)
-        self.derivs = ca.Function("pd", [y, w], [ca.densify(jac), ca.densify(hess)]).map(self.n)
+        jacobian, hessian = point_functions(fn, compiler)
+        self.jacobian = jacobian.map(self.n)
+        self.hessian = hessian.map(self.n)
         # y_j = S z[idx]: each entry of y one scaled NLP variable
         yexpr = ca.vec(ca.vertcat(rec.x, rec.u))
         sel = ca.Function("sel", [z], [ca.jacobian(yexpr, z)])(np.zeros(nz))
@@ -80,10 +110,41 @@ class _PointBlock:
         return z[self.idx] * self.scale
 
 
-def assembled_hessian(tp: Any) -> ca.Callback | None:
-    """A ``hess_lag`` callback for the transcribed problem ``tp``, or None if not applicable."""
+class _Points:
+    """The point values and Jacobians of an NLP's blocks at the last z asked for.
+
+    IPOPT asks for the constraints' Jacobian and then the Lagrangian's Hessian at the same
+    iterate: the Hessian reads what the Jacobian evaluated.
+    """
+
+    def __init__(self, blocks: list[_PointBlock]) -> None:
+        self.blocks = blocks
+        self._z: np.ndarray | None = None
+        self._at: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def at(self, z: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """(y (ny, n), values (n_out, n), Jacobian (n_out, n, ny)) of each block at ``z``."""
+        if self._z is None or not np.array_equal(self._z, z):
+            self._at = []
+            for b in self.blocks:
+                y = b.y_values(z)
+                v, j = b.jacobian(y)
+                self._at.append((y, np.asarray(v, float),
+                                 np.asarray(j, float).reshape(b.n_out, b.n, b.ny)))
+            self._z = z.copy()
+        return self._at
+
+
+def _point_form(tp: Any) -> tuple[list[_Record], Any, Any] | None:
+    """(records, f, g) of ``tp`` with its point outputs as symbols, or None if not linear.
+
+    Kept on ``tp``: the assembled Hessian and Jacobian of one NLP share it.
+    """
     if not getattr(tp.transcription, "linear_in_points", False):
         return None
+    kept = getattr(tp, "_point_form_cache", None)
+    if kept is not None:
+        return kept
     records: list[_Record] = []
 
     def evaluate(fn: ca.Function, n: int, x: Any, u: Any):
@@ -97,11 +158,108 @@ def assembled_hessian(tp: Any) -> ca.Callback | None:
         return tuple(parts)
 
     f_p, g_p = tp.point_form(evaluate)
-    return _AssembledHessian(tp, records, f_p, g_p)
+    tp._point_form_cache = (records, f_p, g_p)
+    return tp._point_form_cache
+
+
+def _points(tp: Any, records: list[_Record], compiler: Compiler | None) -> _Points:
+    """The point evaluations of ``tp``, shared by its assembled Hessian and Jacobian."""
+    kept = getattr(tp, "_points_cache", None)
+    if kept is not None and kept[0] is compiler:
+        return kept[1]
+    blocks, off = [], 0
+    for r in records:
+        blocks.append(_PointBlock(r, tp.z, tp.z.numel(), off, compiler))
+        off += r.sym.numel()
+    tp._points_cache = (compiler, _Points(blocks))
+    return tp._points_cache[1]
+
+
+def assembled_hessian(tp: Any, compiler: Compiler | None = None) -> ca.Callback | None:
+    """A ``hess_lag`` callback for the transcribed problem ``tp``, or None if not applicable.
+
+    ``compiler``: see :func:`point_functions`.
+    """
+    form = _point_form(tp)
+    return None if form is None else _AssembledHessian(tp, *form, compiler)
+
+
+def assembled_jacobian(tp: Any, compiler: Compiler | None = None) -> ca.Callback | None:
+    """A ``jac_g`` callback (constraints and their Jacobian) for ``tp``, or None.
+
+    With g(z) = G(z, P(z)), G linear in the point outputs P with coefficients depending on
+    the durations alone: dg/dz = dG/dz |_P + dG/dP JP, JP block diagonal by points (each
+    point's dense Jacobian in its y, :func:`point_functions`). ``compiler``: see there.
+    """
+    form = _point_form(tp)
+    return None if form is None else _AssembledJacobian(tp, *form, compiler)
+
+
+class _AssembledJacobian(ca.Callback):
+    def __init__(self, tp: Any, records: list[_Record], f_p: Any, g_p: Any,
+                 compiler: Compiler | None = None) -> None:
+        ca.Callback.__init__(self)
+        z = tp.z
+        nz, ng = z.numel(), g_p.numel()
+        self.nz, self.ng = nz, ng
+        p_all = ca.vertcat(*[ca.vec(r.sym) for r in records])
+        self._aux = ca.Function("auxj", [z, p_all],
+                                [g_p, ca.jacobian(g_p, z), ca.jacobian(g_p, p_all)])
+        self.points = _points(tp, records, compiler)
+        self.blocks = self.points.blocks
+        jz_r, jz_c = _sparsity_triplets(self._aux.sparsity_out(1))
+        jp_r, jp_c = _sparsity_triplets(self._aux.sparsity_out(2))
+        rows, cols = [jz_r], [jz_c]
+        self._cross = []
+        for b in self.blocks:
+            k = np.flatnonzero((jp_c >= b.p_offset) & (jp_c < b.p_offset + b.n_out * b.n))
+            loc = jp_c[k] - b.p_offset
+            i_out, j_pt = loc % b.n_out, loc // b.n_out
+            self._cross.append((k, i_out, j_pt))
+            rows.append(np.broadcast_to(jp_r[k], (b.ny, len(k))).ravel())
+            cols.append(b.idx[:, j_pt].ravel())
+        r_all, c_all = np.concatenate(rows), np.concatenate(cols)
+        key = c_all * ng + r_all  # column-major order, as CasADi keeps nonzeros
+        uniq, self._scatter = np.unique(key, return_inverse=True)
+        self._sp = ca.Sparsity.triplet(ng, nz, (uniq % ng).tolist(), (uniq // ng).tolist())
+        self._nnz = len(uniq)
+        self.construct("assembled_jac_g", {})
+
+    def get_n_in(self):
+        return 2
+
+    def get_n_out(self):
+        return 2
+
+    def get_name_in(self, i):
+        return ("x", "p")[i]
+
+    def get_name_out(self, i):
+        return ("g", "jac_g_x")[i]
+
+    def get_sparsity_in(self, i):
+        return (ca.Sparsity.dense(self.nz, 1), ca.Sparsity.dense(0, 1))[i]
+
+    def get_sparsity_out(self, i):
+        return (ca.Sparsity.dense(self.ng, 1), self._sp)[i]
+
+    def eval(self, arg):
+        z = np.asarray(arg[0], float).ravel()
+        at = self.points.at(z)
+        p_all = np.concatenate([v.ravel(order="F") for _, v, _ in at])
+        g, jz, jp = self._aux(z, p_all)
+        jpv = np.asarray(jp.nonzeros(), float)
+        vals = [np.asarray(jz.nonzeros(), float)]
+        for b, (_, _, jac), (k, i_out, j_pt) in zip(self.blocks, at, self._cross, strict=True):
+            # jac (out, point, y); dG/dP_(i,j) times dP_(i,j)/dz_a = jac[i, j, a] scale_a
+            vals.append(((jac[i_out, j_pt, :].T * b.scale[:, j_pt]) * jpv[k][None, :]).ravel())
+        out = np.bincount(self._scatter, weights=np.concatenate(vals), minlength=self._nnz)
+        return [g, ca.DM(self._sp, out)]
 
 
 class _AssembledHessian(ca.Callback):
-    def __init__(self, tp: Any, records: list[_Record], f_p: Any, g_p: Any) -> None:
+    def __init__(self, tp: Any, records: list[_Record], f_p: Any, g_p: Any,
+                 compiler: Compiler | None = None) -> None:
         ca.Callback.__init__(self)
         z = tp.z
         nz, ng = z.numel(), g_p.numel()
@@ -114,11 +272,8 @@ class _AssembledHessian(ca.Callback):
         c = ca.gradient(phi, p_all)
         h_pz = ca.jacobian(c, z)
         self._aux = ca.Function("aux", [z, p_all, sigma, lam], [h_zz, c, h_pz])
-        self.blocks: list[_PointBlock] = []
-        off = 0
-        for r in records:
-            self.blocks.append(_PointBlock(r, z, nz, off))
-            off += r.sym.numel()
+        self.points = _points(tp, records, compiler)
+        self.blocks = self.points.blocks
         # static triplets of every contribution, then the triu pattern and the scatter map
         self._hzz_rc = _sparsity_triplets(self._aux.sparsity_out(0))
         self._hpz_rc = _sparsity_triplets(self._aux.sparsity_out(2))
@@ -176,20 +331,16 @@ class _AssembledHessian(ca.Callback):
         z = np.asarray(arg[0], float).ravel()
         sigma = float(arg[2])
         lam = np.asarray(arg[3], float).ravel()
-        ys = [b.y_values(z) for b in self.blocks]
-        p_vals = [np.asarray(b.values(y), float) for b, y in zip(self.blocks, ys, strict=True)]
-        p_all = np.concatenate([p.ravel(order="F") for p in p_vals])
+        at = self.points.at(z)  # (y, values, Jacobian (out, point, y)) of each block
+        p_all = np.concatenate([v.ravel(order="F") for _, v, _ in at])
         h_zz, c, h_pz = self._aux(z, p_all, sigma, lam)
         c = np.asarray(c, float).ravel()
         hpz = np.asarray(h_pz.nonzeros(), float)
         vals = [np.asarray(h_zz.nonzeros(), float)]
-        jacs = []
-        for b, y in zip(self.blocks, ys, strict=True):
+        jacs = [jac for _, _, jac in at]
+        for b, (y, _, _) in zip(self.blocks, at, strict=True):
             w = c[b.p_offset : b.p_offset + b.n_out * b.n].reshape(b.n, b.n_out).T
-            jac, hess = b.derivs(y, w)
-            jac = np.asarray(jac, float).reshape(b.n_out, b.n, b.ny)  # (out, point, y)
-            hess = np.asarray(hess, float).reshape(b.ny, b.n, b.ny)  # (a, point, b)
-            jacs.append(jac)
+            hess = np.asarray(b.hessian(y, w), float).reshape(b.ny, b.n, b.ny)  # (a, point, b)
             scaled = hess.transpose(0, 2, 1) * (b.scale[:, None, :] * b.scale[None, :, :])
             vals.append(scaled.ravel())
         for b, jac, (k, i_out, j_pt) in zip(self.blocks, jacs, self._cross, strict=True):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import threading
 import time as _time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -163,6 +164,12 @@ class SolverOptions:
         ``"exact"``: CasADi's automatic Hessian of the Lagrangian; ``"assembled"``: the same
         exact Hessian assembled from per-point Hessians (:mod:`ssto_cli.ocp.hessian`) where
         the transcription allows it (separated Hermite-Simpson, trapezoid), else CasADi's.
+    point_compiler
+        With ``hessian="assembled"``: a function taking each per-point derivative function
+        (a ``casadi.Function`` of one collocation point, the same for every mesh) and returning
+        an equivalent one to evaluate instead, such as its machine code
+        (``ssto_cli.numerics.compiled.native``); None evaluates them in CasADi's virtual
+        machine.
     """
 
     tolerance: float = 1e-8
@@ -172,6 +179,7 @@ class SolverOptions:
     map_threads: int = 1
     hessian: str = "exact"
     extra: dict[str, Any] = field(default_factory=dict)
+    point_compiler: Callable[[ca.Function], ca.Function] | None = None
 
     def __post_init__(self) -> None:
         if self.map_threads < 1:
@@ -579,18 +587,22 @@ def solve_nlp(
     if _STOP.is_set():
         raise SolveInterrupted("stop requested before the IPOPT solve")
     start = _time.perf_counter()
-    key = repr((sorted(options.casadi().items()), sorted(ipopt.items()), options.hessian))
+    key = repr((sorted(options.casadi().items()), sorted(ipopt.items()), options.hessian,
+                options.point_compiler))
     built = tp.solvers.get(key)
     if built is None:
         stop = _StopCallback(int(tp.nlp["x"].numel()), int(tp.nlp["g"].numel()))
         casadi_opts = {**options.casadi(), "ipopt": ipopt, "iteration_callback": stop}
         hess = None
         if options.hessian == "assembled":
-            from ssto_cli.ocp.hessian import assembled_hessian
+            from ssto_cli.ocp.hessian import assembled_hessian, assembled_jacobian
 
-            hess = assembled_hessian(tp)
+            hess = assembled_hessian(tp, options.point_compiler)
             if hess is not None:
                 casadi_opts["hess_lag"] = hess
+                jac = assembled_jacobian(tp, options.point_compiler)
+                casadi_opts["jac_g"] = jac
+                hess = (hess, jac)
         # the callbacks are kept referenced with the solver, for its lifetime
         built = (ca.nlpsol("ocp", "ipopt", tp.nlp, casadi_opts), stop, hess)
         tp.solvers[key] = built

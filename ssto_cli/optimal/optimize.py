@@ -12,7 +12,8 @@ import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import partial
+from functools import lru_cache, partial
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -34,6 +35,7 @@ __all__ = [
     "initial_meshes",
     "nlp_point_groups",
     "run_optimize",
+    "solver_options",
     "warm_start_guesses",
     "warm_start_meshes",
     "warm_start_point",
@@ -116,6 +118,36 @@ class OptimizeOutcome:
     """Seconds inside IPOPT, all starts and passes."""
     verify_time: float = 0.0
     """Seconds of the re-integration check."""
+
+
+@lru_cache(maxsize=8)
+def _point_compiler(directory: Path | None) -> Callable[[Any], Any] | None:
+    """Machine code for the optimizer's per-point derivative functions, kept in ``directory``.
+
+    One object per directory, so that the functions compiled (or loaded) once are reused by
+    every later solve of the process (:func:`ssto_cli.ocp.hessian.point_functions`).
+    """
+    if directory is None:
+        return None
+    from ssto_cli.numerics.compiled import native
+
+    return partial(native, directory=directory)
+
+
+def solver_options(case: Case, print_level: int = 0) -> ocp.SolverOptions:
+    """IPOPT's settings for a case: the exact Hessian and Jacobian assembled from per-point ones.
+
+    The point functions' derivatives are compiled to machine code in the cache's directory
+    of compiled functions (:func:`ssto_cli.reduced.cache.native_directory`; CasADi's virtual
+    machine when the cache is off). Same derivatives as CasADi's own, so the same iterates to
+    rounding (docs/models.md, "assembled derivatives").
+    """
+    from ssto_cli.reduced.cache import native_directory
+
+    return ocp.SolverOptions(
+        max_iterations=case.numerics.max_iterations, print_level=print_level,
+        hessian="assembled", point_compiler=_point_compiler(native_directory()),
+    )
 
 
 def _diagnose_propellant(case: Case, meshes: list, options: ocp.SolverOptions) -> str:
@@ -336,9 +368,7 @@ def run_optimize(
         meshes = warm.meshes
     elif meshes is None:
         meshes = initial_meshes(case, len(ap.problem.phases))
-    options = ocp.SolverOptions(
-        max_iterations=case.numerics.max_iterations, print_level=print_level
-    )
+    options = solver_options(case, print_level)
     solve = partial(
         ocp.solve,
         ap.problem,
