@@ -82,6 +82,37 @@ def point_functions(fn: ca.Function, compiler: Compiler | None = None
     return jacobian, hessian
 
 
+class _Buffered:
+    """A ``casadi.Function`` called through its buffers (``Function.buffer``).
+
+    The inputs and outputs are numpy arrays of their nonzeros (column-major), bound once:
+    no ``DM`` is made per call, which for the point maps' and the Jacobians' tens of
+    thousands of values cost more than the evaluation. Each call overwrites the outputs of
+    the call before.
+    """
+
+    def __init__(self, fn: ca.Function) -> None:
+        self.fn = fn
+        self._in = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
+        self._out = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
+        self._buffer, self._trigger = fn.buffer()
+        for i, a in enumerate(self._in):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, a in enumerate(self._out):
+            self._buffer.set_res(i, memoryview(a))
+
+    def __call__(self, *args: Any) -> list[np.ndarray]:
+        for a, v in zip(self._in, args, strict=True):
+            a[:] = np.ravel(v, order="F")
+        self._trigger()
+        return self._out
+
+
+def _array(view: Any) -> np.ndarray:
+    """A buffer callback's argument or result as a numpy array (no copy)."""
+    return np.frombuffer(view, dtype=float)
+
+
 class _PointBlock:
     """One recorded map: its point functions' derivatives and where they land in z."""
 
@@ -93,8 +124,8 @@ class _PointBlock:
         self.p_offset = p_offset
         self.n_out = rec.sym.shape[0]
         jacobian, hessian = point_functions(fn, compiler)
-        self.jacobian = jacobian.map(self.n)
-        self.hessian = hessian.map(self.n)
+        self.jacobian = _Buffered(jacobian.map(self.n))
+        self.hessian = _Buffered(hessian.map(self.n))
         # y_j = S z[idx]: each entry of y one scaled NLP variable
         yexpr = ca.vec(ca.vertcat(rec.x, rec.u))
         sel = ca.Function("sel", [z], [ca.jacobian(yexpr, z)])(np.zeros(nz))
@@ -128,9 +159,9 @@ class _Points:
             self._at = []
             for b in self.blocks:
                 y = b.y_values(z)
-                v, j = b.jacobian(y)
-                self._at.append((y, np.asarray(v, float),
-                                 np.asarray(j, float).reshape(b.n_out, b.n, b.ny)))
+                v, j = b.jacobian(y)  # nonzeros, column-major: (out, point), (out, point y)
+                self._at.append((y, v.reshape(b.n, b.n_out).T,
+                                 j.reshape(b.n * b.ny, b.n_out).T.reshape(b.n_out, b.n, b.ny)))
             self._z = z.copy()
         return self._at
 
@@ -203,12 +234,12 @@ class _AssembledJacobian(ca.Callback):
         nz, ng = z.numel(), g_p.numel()
         self.nz, self.ng = nz, ng
         p_all = ca.vertcat(*[ca.vec(r.sym) for r in records])
-        self._aux = ca.Function("auxj", [z, p_all],
-                                [g_p, ca.jacobian(g_p, z), ca.jacobian(g_p, p_all)])
+        self._aux = _Buffered(ca.Function("auxj", [z, p_all],
+                                          [g_p, ca.jacobian(g_p, z), ca.jacobian(g_p, p_all)]))
         self.points = _points(tp, records, compiler)
         self.blocks = self.points.blocks
-        jz_r, jz_c = _sparsity_triplets(self._aux.sparsity_out(1))
-        jp_r, jp_c = _sparsity_triplets(self._aux.sparsity_out(2))
+        jz_r, jz_c = _sparsity_triplets(self._aux.fn.sparsity_out(1))
+        jp_r, jp_c = _sparsity_triplets(self._aux.fn.sparsity_out(2))
         rows, cols = [jz_r], [jz_c]
         self._cross = []
         for b in self.blocks:
@@ -243,18 +274,24 @@ class _AssembledJacobian(ca.Callback):
     def get_sparsity_out(self, i):
         return (ca.Sparsity.dense(self.ng, 1), self._sp)[i]
 
-    def eval(self, arg):
-        z = np.asarray(arg[0], float).ravel()
+    def has_eval_buffer(self):
+        return True
+
+    def eval_buffer(self, arg, res):
+        z = _array(arg[0])
         at = self.points.at(z)
         p_all = np.concatenate([v.ravel(order="F") for _, v, _ in at])
-        g, jz, jp = self._aux(z, p_all)
-        jpv = np.asarray(jp.nonzeros(), float)
-        vals = [np.asarray(jz.nonzeros(), float)]
+        g, jz, jpv = self._aux(z, p_all)
+        vals = [jz]
         for b, (_, _, jac), (k, i_out, j_pt) in zip(self.blocks, at, self._cross, strict=True):
             # jac (out, point, y); dG/dP_(i,j) times dP_(i,j)/dz_a = jac[i, j, a] scale_a
             vals.append(((jac[i_out, j_pt, :].T * b.scale[:, j_pt]) * jpv[k][None, :]).ravel())
-        out = np.bincount(self._scatter, weights=np.concatenate(vals), minlength=self._nnz)
-        return [g, ca.DM(self._sp, out)]
+        if res[0] is not None:
+            _array(res[0])[:] = g
+        if res[1] is not None:
+            _array(res[1])[:] = np.bincount(self._scatter, weights=np.concatenate(vals),
+                                            minlength=self._nnz)
+        return 0
 
 
 class _AssembledHessian(ca.Callback):
@@ -271,12 +308,12 @@ class _AssembledHessian(ca.Callback):
         h_zz, _ = ca.hessian(phi, z)
         c = ca.gradient(phi, p_all)
         h_pz = ca.jacobian(c, z)
-        self._aux = ca.Function("aux", [z, p_all, sigma, lam], [h_zz, c, h_pz])
+        self._aux = _Buffered(ca.Function("aux", [z, p_all, sigma, lam], [h_zz, c, h_pz]))
         self.points = _points(tp, records, compiler)
         self.blocks = self.points.blocks
         # static triplets of every contribution, then the triu pattern and the scatter map
-        self._hzz_rc = _sparsity_triplets(self._aux.sparsity_out(0))
-        self._hpz_rc = _sparsity_triplets(self._aux.sparsity_out(2))
+        self._hzz_rc = _sparsity_triplets(self._aux.fn.sparsity_out(0))
+        self._hpz_rc = _sparsity_triplets(self._aux.fn.sparsity_out(2))
         rows, cols = [self._hzz_rc[0]], [self._hzz_rc[1]]
         for b in self.blocks:
             ia = np.repeat(b.idx[:, None, :], b.ny, axis=1)  # (ny, ny, n): row a
@@ -327,20 +364,20 @@ class _AssembledHessian(ca.Callback):
     def get_sparsity_out(self, i):
         return self._sp
 
-    def eval(self, arg):
-        z = np.asarray(arg[0], float).ravel()
-        sigma = float(arg[2])
-        lam = np.asarray(arg[3], float).ravel()
+    def has_eval_buffer(self):
+        return True
+
+    def eval_buffer(self, arg, res):
+        z = _array(arg[0])
         at = self.points.at(z)  # (y, values, Jacobian (out, point, y)) of each block
         p_all = np.concatenate([v.ravel(order="F") for _, v, _ in at])
-        h_zz, c, h_pz = self._aux(z, p_all, sigma, lam)
-        c = np.asarray(c, float).ravel()
-        hpz = np.asarray(h_pz.nonzeros(), float)
-        vals = [np.asarray(h_zz.nonzeros(), float)]
+        h_zz, c, hpz = self._aux(z, p_all, _array(arg[2]), _array(arg[3]))
+        vals = [h_zz.copy()]
         jacs = [jac for _, _, jac in at]
         for b, (y, _, _) in zip(self.blocks, at, strict=True):
             w = c[b.p_offset : b.p_offset + b.n_out * b.n].reshape(b.n, b.n_out).T
-            hess = np.asarray(b.hessian(y, w), float).reshape(b.ny, b.n, b.ny)  # (a, point, b)
+            # nonzeros column-major: (a, point b) -> (a, point, b)
+            hess = b.hessian(y, w)[0].reshape(b.n * b.ny, b.ny).T.reshape(b.ny, b.n, b.ny)
             scaled = hess.transpose(0, 2, 1) * (b.scale[:, None, :] * b.scale[None, :, :])
             vals.append(scaled.ravel())
         for b, jac, (k, i_out, j_pt) in zip(self.blocks, jacs, self._cross, strict=True):
@@ -348,5 +385,6 @@ class _AssembledHessian(ca.Callback):
             v = (jac[i_out, j_pt, :].T * b.scale[:, j_pt]) * hpz[k][None, :]  # (ny, len(k))
             vals += [v.ravel(), v.ravel()]
         val = np.concatenate(vals)[self._upper]
-        out = np.bincount(self._scatter, weights=val, minlength=self._nnz)
-        return [ca.DM(self._sp, out)]
+        if res[0] is not None:
+            _array(res[0])[:] = np.bincount(self._scatter, weights=val, minlength=self._nnz)
+        return 0
