@@ -385,6 +385,7 @@ def run_optimize(
         # several starts on the first mesh (terminal-climb guesses, the slow trajectory);
         # refine the best
         best = None
+        best_guess: list[ocp.PhaseGuess] | None = None
         candidates = list(_starting_guesses(case, model, ap))
         for label, guess in candidates:
             trial = solve(guess, meshes=meshes, max_refinements=0)
@@ -405,10 +406,13 @@ def run_optimize(
             if trial.status == "Solve_Succeeded" and (
                 best is None or trial.objective < best.objective
             ):
-                best = trial
+                best, best_guess = trial, guess
             if len(starts) == 1 and ascent.TERMINAL_GUESSES[0] == (ascent.CLIMB_GUESS_DEG, False):
                 failed_default = trial  # the first start is the default guess
         warm = best
+        # the refinement starts from the best start's point on the same mesh; its guess
+        # stands in only should that point not fit (the default guess is not marched again)
+        guesses = best_guess
     if warm is None and failed_default is not None:
         # every start failed: the default guess's solve, on the same mesh with the same
         # options, is the first start's; it is not run twice
