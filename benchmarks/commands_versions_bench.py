@@ -7,7 +7,11 @@ DIR``), run with the same Python through PYTHONPATH. For each command, alternate
 two trees, --repeat times, the whole process is timed (interpreter start, imports, the work and
 the result file):
 
-* ``optimize``: ``ssto optimize configs/paper-qaQ.yaml``, cold (automatic starts);
+* ``optimize``: ``ssto optimize configs/paper-qaQ.yaml``, cold (automatic starts), with a
+  cache directory that holds the compiled code (the optimizer's per-point derivatives and the
+  slow control, built by an untimed run first) and nothing else;
+* ``optimize-off``: the same with the disk cache off (``SSTO_CACHE_DIR=off``: the per-point
+  derivatives in CasADi's virtual machine);
 * ``reduce0`` and ``reduce1``: ``ssto reduce configs/paper-qaQ.yaml --order 0|1``, with a
   cache directory that holds the compiled slow control (its ``native`` subdirectory, built
   by an untimed run first) and nothing else, as on any machine after the first run;
@@ -38,6 +42,7 @@ NEW = Path(__file__).resolve().parents[1]
 
 COMMANDS = {
     "optimize": ["optimize", "configs/paper-qaQ.yaml"],
+    "optimize-off": ["optimize", "configs/paper-qaQ.yaml"],
     "reduce0": ["reduce", "configs/paper-qaQ.yaml", "--order", "0"],
     "reduce1": ["reduce", "configs/paper-qaQ.yaml", "--order", "1"],
     "reduce1-off": ["reduce", "configs/paper-qaQ.yaml", "--order", "1"],
@@ -45,8 +50,8 @@ COMMANDS = {
     "guide-off": ["guide", "configs/paper-tracker.yaml"],
     "guide-cached": ["guide", "configs/paper-tracker.yaml"],
 }
-NATIVE_ONLY = ("reduce0", "reduce1", "guide")
-"""The commands run with a cache directory that holds only the compiled slow control."""
+NATIVE_ONLY = ("optimize", "reduce0", "reduce1", "guide")
+"""The commands run with a cache directory that holds only compiled code."""
 
 
 def _load() -> str:
@@ -99,6 +104,8 @@ def main() -> None:
             run(NEW, "guide-cached", Path(tmp) / "fill.h5", cache)
         if set(NATIVE_ONLY) & set(args.only):  # compile the slow control once, untimed
             run(NEW, "reduce0", Path(tmp) / "fill0.h5", cache)
+        if "optimize" in args.only:  # and the optimizer's per-point derivatives
+            run(NEW, "optimize", Path(tmp) / "fill1.h5", cache)
         for name in args.only:
             for i in range(args.repeat):
                 for tree_name, tree in trees.items():

@@ -1,4 +1,4 @@
-"""The Hessian of the Lagrangian assembled from per-point Hessians.
+"""The Hessian of the Lagrangian and the constraints' Jacobian assembled from per-point ones.
 
 For a transcription whose constraints and objective are *linear* in the outputs P_j of the
 point functions F(y_j) (y_j the state and control at collocation point j), with coefficients
@@ -20,7 +20,13 @@ spline look-ups is several times dearer. The assembled matrix is the exact Hessi
 approximation); the test suite compares it with CasADi's at random points.
 
 :func:`assembled_hessian` returns a ``casadi.Callback`` for ``nlpsol``'s ``hess_lag`` option,
-or None when the transcription is not linear in its points.
+or None when the transcription is not linear in its points; :func:`assembled_jacobian` one for
+``jac_g`` (the constraints and dg/dz = dG/dz |_P + dG/dP JP, the same linearity). Both
+evaluate each point's derivatives once per iterate (the Hessian reusing the Jacobian's point
+values and Jacobians at the same z) through CasADi's buffers, and can be given the per-point
+functions compiled to machine code (``compiler``, :func:`point_functions`). CasADi's own
+Jacobian and Hessian of the MX graph evaluate the point derivatives in every direction of a
+colouring of the whole matrix, most of them zero at a given point.
 """
 
 from __future__ import annotations
@@ -97,9 +103,9 @@ class _Buffered:
         self._out = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
         self._buffer, self._trigger = fn.buffer()
         for i, a in enumerate(self._in):
-            self._buffer.set_arg(i, memoryview(a))
+            self._buffer.set_arg(i, a.data)
         for i, a in enumerate(self._out):
-            self._buffer.set_res(i, memoryview(a))
+            self._buffer.set_res(i, a.data)
 
     def __call__(self, *args: Any) -> list[np.ndarray]:
         for a, v in zip(self._in, args, strict=True):
