@@ -361,3 +361,125 @@ def test_stacks_give_each_spline_alone_bit_for_bit(wiggly, surface):
     with pytest.raises(ValueError, match="share"):
         SplineStack1D([wiggly, BSpline1D(wiggly.knots, wiggly.coeffs, wiggly.degree,
                                          wiggly.x_min, 0.5 * (wiggly.x_min + wiggly.x_max))])
+
+
+# --- numpy evaluation against scipy.interpolate, and the fits kept on disk ------------------
+
+
+def _random_2d(degree):
+    x = np.sort(RNG.uniform(0.0, 10.0, 9))
+    y = np.sort(RNG.uniform(-3.0, 5.0, 8))
+    return BSpline2D.interpolate(x, y, RNG.normal(size=(9, 8)), degree=degree)
+
+
+def _inside_and_on_knots(knots, lo, hi, n=400):
+    on = knots[(knots >= lo) & (knots <= hi)]
+    return np.concatenate([RNG.uniform(lo, hi, n), on, [lo, hi]])
+
+
+@pytest.mark.parametrize("order", [0, 1, 2, 3])
+def test_numpy_evaluation_is_scipys_bit_for_bit(wiggly, order):
+    """Values (arrays, one point) and derivative splines equal scipy's BSpline exactly."""
+    ref = BSpline(wiggly.knots, wiggly.coeffs, wiggly.degree, extrapolate=False)
+    ref = ref.derivative(order) if order else ref
+    s = wiggly.derivative(order)
+    x = _inside_and_on_knots(wiggly.knots, wiggly.x_min, wiggly.x_max)
+    expected = ref(x)
+    assert np.array_equal(s(x), expected)
+    assert np.array_equal(s(x.reshape(-1, 1)), expected.reshape(-1, 1))
+    assert [s(float(v)) for v in x[:60]] == expected[:60].tolist()
+    n_basis = ref.t.size - ref.k - 1
+    assert np.array_equal(s.knots, ref.t) and np.array_equal(s.coeffs, ref.c[:n_basis])
+
+
+@pytest.mark.parametrize("degree", [(3, 3), (1, 3), (3, 1), (2, 2)])
+def test_2d_numpy_evaluation_is_ndbsplines_bit_for_bit(degree):
+    """Every partial of a 2-D spline, at arrays and at one point, equals scipy's NdBSpline of
+    scipy's derivative coefficients exactly; so does a stack."""
+    from scipy.interpolate import NdBSpline
+
+    s = _random_2d(degree)
+    xs = _inside_and_on_knots(s.knots_x, s.x_min, s.x_max)
+    ys = RNG.permutation(_inside_and_on_knots(s.knots_y, s.y_min, s.y_max, xs.size - 8 - 2))
+    ys = np.resize(ys, xs.shape)
+    for dx in range(degree[0] + 1):
+        for dy in range(degree[1] + 1):
+            tx, c, kx = s.knots_x, s.coeffs, s.degree_x
+            if dx:
+                d = BSpline(tx, c, kx, axis=0).derivative(dx)
+                tx, c, kx = d.t, d.c[: d.t.size - d.k - 1], d.k
+            ty, ky = s.knots_y, s.degree_y
+            if dy:
+                d = BSpline(ty, c.T, ky, axis=0).derivative(dy)
+                ty, c, ky = d.t, d.c[: d.t.size - d.k - 1].T, d.k
+            expected = NdBSpline((tx, ty), c, (kx, ky), extrapolate=False)(
+                np.stack([xs, ys], axis=-1))
+            p = s.partial(dx, dy)
+            assert np.array_equal(p(xs, ys), expected)
+            assert [p(float(a), float(b)) for a, b in zip(xs[:40], ys[:40], strict=True)] == \
+                expected[:40].tolist()
+    others = [_random_2d(degree) for _ in range(2)]
+    same = [BSpline2D(s.knots_x, s.knots_y, o.coeffs, *degree, s.x_min, s.x_max, s.y_min,
+                      s.y_max) for o in others]
+    stack = SplineStack2D([s, *same])
+    ref = NdBSpline((s.knots_x, s.knots_y), np.stack([t.coeffs for t in (s, *same)], axis=-1),
+                    degree, extrapolate=False)
+    assert np.array_equal(stack(xs, ys), ref(np.stack([xs, ys], axis=-1)).T)
+
+
+def test_taylor_tables_are_scipys_derivatives_bit_for_bit(wiggly):
+    """The cells' Taylor coefficients (SX form) are those of scipy's derivative splines."""
+    import math
+
+    from ssto_cli.numerics.spline import _taylor_basis
+
+    k, t = wiggly.degree, wiggly.knots
+    basis = BSpline(t, np.eye(t.size - k - 1), k, extrapolate=False)
+    lo, h, n = wiggly.x_min, (wiggly.x_max - wiggly.x_min) / 37, 37
+    mids = lo + (np.arange(n) + 0.5) * h
+    expected = np.stack([(basis.derivative(m) if m else basis)(mids) * h**m / math.factorial(m)
+                         for m in range(k + 1)], axis=1)
+    assert np.array_equal(_taylor_basis(t, k, lo, h, n), expected)
+
+
+def test_fits_are_kept_on_disk_and_read_back_unchanged(tmp_path, monkeypatch):
+    """A fit is stored once under its digest; a later one of the same data reads it back (the
+    same arrays bit for bit); other data is another entry; a damaged entry is fitted again."""
+    from scipy.interpolate import make_lsq_spline
+
+    monkeypatch.setenv("SSTO_CACHE_DIR", str(tmp_path))
+    x = np.linspace(0.0, 1.0, 200)
+    y = np.sin(5.0 * x)
+    inner = np.linspace(0.1, 0.9, 9)
+    first = BSpline1D.fit(x, y, inner)
+    entries = list((tmp_path / "splines").glob("*.npz"))
+    assert len(entries) == 1
+    again = BSpline1D.fit(x, y, inner)
+    ref = make_lsq_spline(x, y, np.r_[[0.0] * 4, inner, [1.0] * 4], k=3)
+    assert np.array_equal(again.coeffs, ref.c) and np.array_equal(first.coeffs, ref.c)
+    BSpline1D.fit(x, y + 1.0, inner)
+    assert len(list((tmp_path / "splines").glob("*.npz"))) == 2
+    entries[0].write_bytes(b"damaged")
+    assert np.array_equal(BSpline1D.fit(x, y, inner).coeffs, ref.c)
+    monkeypatch.setenv("SSTO_CACHE_DIR", "off")
+    assert np.array_equal(BSpline1D.fit(x, y, inner).coeffs, ref.c)
+
+
+def test_a_loaded_case_needs_no_scipy_interpolate_once_its_fits_are_kept(tmp_path):
+    """The start-up of a command: the case loaded, its model built and evaluated, without
+    importing scipy.interpolate when the fits are in the cache (a fresh process each)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = ("import sys; from ssto_cli.io.cases import load_case; "
+            "c = load_case('configs/paper-qaQ.yaml'); "
+            "from ssto_cli.model.atmosphere import standard_atmosphere as s; "
+            "print(s().density(3.0e4), 'scipy.interpolate' in sys.modules)")
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "SSTO_CACHE_DIR": str(tmp_path)}
+    runs = [subprocess.run([sys.executable, "-c", code], cwd=root, env=env, check=True,
+                           capture_output=True, text=True).stdout.split() for _ in range(2)]
+    assert runs[0][1] == "True" and runs[1][1] == "False"
+    assert runs[0][0] == runs[1][0]

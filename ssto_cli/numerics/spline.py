@@ -1,10 +1,23 @@
 """Tensor-product B-splines evaluated alike by numpy and CasADi, from one set of coefficients.
 
 A spline is held as its knot vector(s), coefficients and degree(s). Numeric arguments (floats,
-numpy arrays) are evaluated with ``scipy.interpolate``; CasADi arguments (``SX``, ``MX``,
-``DM``) with the native ``casadi.bspline`` node. Both read the same arrays, so the optimizer and
-the simulator see the same function, and derivatives (:meth:`BSpline1D.derivative`,
-:meth:`BSpline2D.partial`) are splines built from the same coefficients.
+numpy arrays) are evaluated in numpy (or on Python floats for one point) by the arithmetic of
+``scipy.interpolate``'s ``BSpline`` and ``NdBSpline``, to their values bit for bit, and the
+stacks (:class:`SplineStack1D`, :class:`SplineStack2D`) by scipy itself; CasADi arguments
+(``SX``, ``MX``, ``DM``) with the native ``casadi.bspline`` node. Both read the same arrays, so
+the optimizer and the simulator see the same function, and derivatives
+(:meth:`BSpline1D.derivative`, :meth:`BSpline2D.partial`) are splines built from the same
+coefficients (by the formula of scipy's ``splder``, bit for bit).
+
+Fits
+----
+The constructors :meth:`BSpline1D.interpolate`, :meth:`BSpline1D.fit` and
+:meth:`BSpline2D.interpolate` fit with ``scipy.interpolate`` (``make_interp_spline``,
+``make_lsq_spline``) and keep the knots and coefficients in the disk cache
+(:mod:`ssto_cli.numerics.cachedir`, subdirectory ``splines``) under the SHA-256 of the data,
+the fit's parameters, this module's source and the numpy and scipy versions; a later fit of
+the same data reads them back. So a command whose splines were fitted before never imports
+``scipy.interpolate`` (about 0.5-0.9 s) to build or evaluate its model.
 
 Range of validity
 -----------------
@@ -39,7 +52,7 @@ derivative, so CasADi's Jacobians and Hessians are SX arithmetic in s, not calls
 B-splines. Splines of one grid can share one table (:func:`share_cells`), and look-ups at
 structurally equal arguments are one call, so that an expression pays one call per table and
 point. The Taylor coefficients are c_m = h^m s^(m)(middle) / m!, from the B-spline basis
-functions' derivatives (scipy) at the cells' middles (a cell lies inside one knot interval,
+functions' derivatives at the cells' middles (a cell lies inside one knot interval,
 since the cells are the grid's). This is what the optimizer's point functions use; they spend
 most of IPOPT's time in such derivatives.
 
@@ -51,27 +64,200 @@ the first dimension's basis index runs fastest).
 
 from __future__ import annotations
 
+import bisect
+import hashlib
 import math
+import os
+import tempfile
 import threading
+import zipfile
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from functools import cached_property
-from typing import Any
+from functools import cache, cached_property
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.interpolate import BSpline, NdBSpline, make_interp_spline, make_lsq_spline
 
 from ssto_cli.numerics import xp
+from ssto_cli.numerics.cachedir import cache_directory
+
+if TYPE_CHECKING:
+    from scipy.interpolate import BSpline
 
 __all__ = ["BSpline1D", "BSpline2D", "SplineStack1D", "SplineStack2D", "local_forms",
            "share_cells"]
 
-# Derived objects rebuilt on demand (CasADi functions and scipy splines are not pickled).
-_CACHE_KEYS = ("_casadi_function", "_casadi_local", "_scipy")
+# Derived objects rebuilt on demand (CasADi functions and Python lists are not pickled).
+_CACHE_KEYS = ("_casadi_function", "_casadi_local", "_lists")
+
+
+# --- numeric evaluation -------------------------------------------------------------------
+# scipy.interpolate evaluates a B-spline (BSpline, NdBSpline) by finding each point's knot
+# interval and the k + 1 B-splines non-zero there by the Cox-de Boor recursion, then summing
+# the coefficients times those values in the order of the basis index. The functions below do
+# the same arithmetic in the same order, element-wise in numpy (or on Python floats for one
+# point), so that their values are scipy's bit for bit (tests/test_spline.py holds them to it)
+# without importing scipy.interpolate, whose import costs more than a command's start-up work.
+
+
+def _intervals(t: np.ndarray, k: int, x: np.ndarray) -> np.ndarray:
+    """Index l of each point's knot interval, t[l] <= x < t[l + 1], held in [k, n - 1]."""
+    ell = np.searchsorted(t, x, side="right") - 1
+    return np.clip(ell, k, t.size - k - 2)
+
+
+def _basis(t: np.ndarray, k: int, ell: np.ndarray, x: np.ndarray) -> list[np.ndarray]:
+    """The k + 1 B-splines of degree k non-zero at x (B_{l-k}, ..., B_l), by Cox-de Boor."""
+    h = [np.ones_like(x)]
+    for j in range(1, k + 1):
+        hh = h
+        h = [np.zeros_like(x)] + [h[0]] * j
+        for n in range(1, j + 1):
+            xb, xa = t[ell + n], t[ell + n - j]
+            d = xb - xa
+            if np.all(d != 0.0):
+                w = hh[n - 1] / d
+                h[n - 1] = h[n - 1] + w * (xb - x)
+                h[n] = w * (x - xa)
+            else:  # a repeated knot: that B-spline is zero
+                w = np.divide(hh[n - 1], d, out=np.zeros_like(x), where=d != 0.0)
+                h[n - 1] = np.where(d != 0.0, h[n - 1] + w * (xb - x), h[n - 1])
+                h[n] = np.where(d != 0.0, w * (x - xa), 0.0)
+    return h
+
+
+def _basis_at(t: list[float], k: int, ell: int, x: float) -> list[float]:
+    """:func:`_basis` at one point, on Python floats (the same arithmetic)."""
+    h = [1.0]
+    for j in range(1, k + 1):
+        hh = h
+        h = [0.0] * (j + 1)
+        for n in range(1, j + 1):
+            xb, xa = t[ell + n], t[ell + n - j]
+            if xb == xa:
+                h[n] = 0.0
+                continue
+            w = hh[n - 1] / (xb - xa)
+            h[n - 1] += w * (xb - x)
+            h[n] = w * (x - xa)
+    return h
+
+
+def _interval_at(t: list[float], k: int, x: float) -> int:
+    return min(max(bisect.bisect_right(t, x) - 1, k), len(t) - k - 2)
+
+
+def _evaluate_1d(t: np.ndarray, c: np.ndarray, k: int, x: np.ndarray) -> np.ndarray:
+    """sum_a c[l + a - k] B_{l+a-k}(x): shape x.shape + c.shape[1:] (x inside the base interval)."""
+    ell = _intervals(t, k, x)
+    h = _basis(t, k, ell, x)
+    trail = (slice(None),) * x.ndim + (None,) * (c.ndim - 1)
+    out = np.zeros(x.shape + c.shape[1:])
+    for a in range(k + 1):
+        out += c[ell + (a - k)] * h[a][trail]
+    return out
+
+
+def _evaluate_2d(tx: np.ndarray, ty: np.ndarray, c: np.ndarray, kx: int, ky: int,
+                 x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The tensor-product sum over (a, b), b fastest, of c[.., ..] B_a(x) B_b(y) (as NdBSpline)."""
+    ix, iy = _intervals(tx, kx, x), _intervals(ty, ky, y)
+    bx, by = _basis(tx, kx, ix, x), _basis(ty, ky, iy, y)
+    trail = (slice(None),) * x.ndim + (None,) * (c.ndim - 2)
+    out = np.zeros(x.shape + c.shape[2:])
+    for a in range(kx + 1):
+        rows = ix + (a - kx)
+        for b in range(ky + 1):
+            out += c[rows, iy + (b - ky)] * (bx[a] * by[b])[trail]
+    return out
+
+
+def _differentiate(t: np.ndarray, c: np.ndarray, k: int, n: int
+                   ) -> tuple[np.ndarray, np.ndarray, int]:
+    """Knots, coefficients (along axis 0) and degree of the n-th derivative (de Boor, ch. X).
+
+    c_i' = k (c_{i+1} - c_i) / (t_{i+k+1} - t_{i+1}) on the knots without the end ones, in the
+    order of operations of scipy's ``splder`` (so ``BSpline.derivative``'s values bit for bit).
+    """
+    for _ in range(n):
+        dt = (t[k + 1:-1] - t[1:-k - 1]).reshape((-1,) + (1,) * (c.ndim - 1))
+        c = (c[1:] - c[:-1]) * k / dt
+        t = t[1:-1]
+        k -= 1
+    return t, c, k
+
+
+# --- fitted coefficients, kept on disk ----------------------------------------------------
+# The fits (scipy's make_interp_spline and make_lsq_spline: collocation systems solved with
+# LAPACK) are done once and their knots and coefficients kept under the SHA-256 of the data,
+# the fit's parameters, this module's source and the versions of numpy and scipy, so that a
+# process whose splines were fitted before does not import scipy.interpolate to build them.
+
+_FIT_FORMAT = "spline-fit-1"
+
+
+def _fit_directory() -> Path | None:
+    directory = cache_directory()
+    return None if directory is None else directory / "splines"
+
+
+@cache
+def _code_digest() -> bytes:
+    import scipy  # the package alone (its version); not scipy.interpolate
+
+    h = hashlib.sha256(Path(__file__).read_bytes())
+    for part in (_FIT_FORMAT, np.__version__, scipy.__version__):
+        h.update(part.encode() + b"\0")
+    return h.digest()
+
+
+def _fit_key(kind: str, arrays: tuple[ArrayLike, ...], params: tuple[Any, ...]) -> str:
+    h = hashlib.sha256(_code_digest())
+    h.update(f"{kind}\0{params!r}\0".encode())
+    for a in arrays:
+        arr = np.ascontiguousarray(a, dtype=float)
+        h.update(f"{arr.shape}\0".encode())
+        h.update(arr.tobytes())
+    return h.hexdigest()
+
+
+def _fitted(kind: str, arrays: tuple[ArrayLike, ...], params: tuple[Any, ...],
+            fit: Callable[[], tuple[np.ndarray, ...]]) -> tuple[np.ndarray, ...]:
+    """``fit()`` (a tuple of arrays), read from the disk cache when this fit is stored there.
+
+    An unreadable entry is fitted again and replaced; entries are written to a temporary file
+    and renamed into place, so a reader never sees a partial one. Without a cache directory
+    (``SSTO_CACHE_DIR=off``) or where it cannot be written, the fit is just done.
+    """
+    directory = _fit_directory()
+    if directory is None:
+        return fit()
+    path = directory / f"{_fit_key(kind, arrays, params)}.npz"
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            return tuple(np.array(f[f"a{i}"]) for i in range(len(f.files)))
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+        pass
+    out = fit()
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=path.stem, suffix=".tmp", dir=directory)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                entries: dict[str, Any] = {f"a{i}": a for i, a in enumerate(out)}
+                np.savez(f, **entries)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+    except OSError:
+        pass
+    return out
 
 
 def _readonly(a: ArrayLike) -> np.ndarray:
@@ -166,11 +352,13 @@ def _taylor_basis(knots: np.ndarray, degree: int, lo: float, h: float, n: int) -
     Entry (c, m, i) is the m-th coefficient, in s = (x - middle) / h, of basis function i at
     the middle of cell c (n cells of width h from ``lo``).
     """
-    nb = knots.size - degree - 1
-    basis = BSpline(knots, np.eye(nb), degree, extrapolate=False)
+    eye = np.eye(knots.size - degree - 1)
     mids = lo + (np.arange(n) + 0.5) * h
-    return np.stack([(basis.derivative(m) if m else basis)(mids) * h**m / math.factorial(m)
-                     for m in range(degree + 1)], axis=1)
+    parts = []
+    for m in range(degree + 1):
+        t, c, k = _differentiate(knots, eye, degree, m)
+        parts.append(_evaluate_1d(t, c, k, mids) * h**m / math.factorial(m))
+    return np.stack(parts, axis=1)
 
 
 class _CellGroup:
@@ -222,10 +410,6 @@ def share_cells(*splines: Any) -> None:
         for s in members:
             s.__dict__.pop("_casadi_local", None)
             object.__setattr__(s, "_cell_group", group)
-
-
-def _scalar_or_array(value: np.ndarray, like: Any) -> float | np.ndarray:
-    return float(value) if np.ndim(like) == 0 else value
 
 
 def _call_symbolic(fn: ca.Function, *args: Any) -> Any:
@@ -391,7 +575,14 @@ class BSpline1D:
         BSpline1D
             The spline on ``[x[0], x[-1]]``.
         """
-        return cls.from_scipy(make_interp_spline(x, y, k=degree, bc_type=bc_type))
+        def fit() -> tuple[np.ndarray, ...]:
+            from scipy.interpolate import make_interp_spline
+
+            spline = make_interp_spline(x, y, k=degree, bc_type=bc_type)
+            return spline.t, spline.c
+
+        t, c = _fitted("interpolate-1d", (x, y), (degree, bc_type), fit)
+        return cls(t, c, degree, t[degree], t[-degree - 1])
 
     @classmethod
     def fit(
@@ -433,12 +624,32 @@ class BSpline1D:
         if inner.size and not (lo < inner.min() and inner.max() < hi):
             raise ValueError("interior knots must lie strictly inside the data range")
         t = np.concatenate([np.full(degree + 1, lo), inner, np.full(degree + 1, hi)])
-        return cls.from_scipy(make_lsq_spline(x, y, t, k=degree, w=weights))
+
+        def fit() -> tuple[np.ndarray, ...]:
+            from scipy.interpolate import make_lsq_spline
+
+            spline = make_lsq_spline(x, y, t, k=degree, w=weights)
+            return spline.t, spline.c
+
+        arrays = (x, y, t) if weights is None else (x, y, t, weights)
+        knots, c = _fitted("least-squares-1d", arrays, (degree, weights is None), fit)
+        return cls(knots, c, degree, knots[degree], knots[-degree - 1])
 
     # --- evaluation -----------------------------------------------------------------------
     @cached_property
-    def _scipy(self) -> BSpline:
-        return BSpline(self.knots, self.coeffs, self.degree, extrapolate=False)
+    def _lists(self) -> tuple[list[float], list[float]]:
+        return self.knots.tolist(), self.coeffs.tolist()
+
+    def _at(self, x: float) -> float:
+        """s(x) at one point inside the range, on Python floats (as :func:`_evaluate_1d`)."""
+        t, c = self._lists
+        k = self.degree
+        ell = _interval_at(t, k, x)
+        h = _basis_at(t, k, ell, x)
+        out = 0.0
+        for a in range(k + 1):
+            out += c[ell + a - k] * h[a]
+        return out
 
     @cached_property
     def _casadi_function(self) -> ca.Function:
@@ -499,7 +710,9 @@ class BSpline1D:
                 return _call_local(self, self._local_sx, x)
             return _call_symbolic(self._casadi_function, x)
         xc = np.clip(np.asarray(x, dtype=float), self.x_min, self.x_max)
-        return _scalar_or_array(self._scipy(xc), x)
+        if xc.ndim == 0:
+            return self._at(float(xc))
+        return _evaluate_1d(self.knots, self.coeffs, self.degree, xc)
 
     def derivative(self, n: int = 1) -> BSpline1D:
         """Return the n-th derivative, a spline of degree ``degree - n`` on the same range.
@@ -519,9 +732,8 @@ class BSpline1D:
         """
         if not 0 <= n <= self.degree:
             raise ValueError(f"derivative order must be in [0, {self.degree}], got {n}")
-        d = self._scipy.derivative(n) if n else self._scipy
-        # scipy keeps trailing padding coefficients; the basis has len(t) - k - 1 functions.
-        return BSpline1D(d.t, d.c[: d.t.size - d.k - 1], d.k, self.x_min, self.x_max)
+        t, c, k = _differentiate(self.knots, self.coeffs, self.degree, n)
+        return BSpline1D(t, c, k, self.x_min, self.x_max)
 
     def __getstate__(self) -> dict[str, Any]:
         return {k: v for k, v in self.__dict__.items() if k not in _CACHE_KEYS}
@@ -612,18 +824,33 @@ class BSpline2D:
         if z.shape != (x.size, y.size):
             raise ValueError(f"z must have shape {(x.size, y.size)}, got {z.shape}")
         kx, ky = degree
-        along_x = make_interp_spline(x, z, k=kx, axis=0)  # coefficients (n_x, len(y))
-        along_y = make_interp_spline(y, along_x.c.T, k=ky, axis=0)  # (n_y, n_x)
-        return cls(along_x.t, along_y.t, along_y.c.T, kx, ky, x[0], x[-1], y[0], y[-1])
+
+        def fit() -> tuple[np.ndarray, ...]:
+            from scipy.interpolate import make_interp_spline
+
+            along_x = make_interp_spline(x, z, k=kx, axis=0)  # coefficients (n_x, len(y))
+            along_y = make_interp_spline(y, along_x.c.T, k=ky, axis=0)  # (n_y, n_x)
+            return along_x.t, along_y.t, along_y.c.T
+
+        tx, ty, c = _fitted("interpolate-2d", (x, y, z), (kx, ky), fit)
+        return cls(tx, ty, c, kx, ky, x[0], x[-1], y[0], y[-1])
 
     @cached_property
-    def _scipy(self) -> NdBSpline:
-        return NdBSpline(
-            (self.knots_x, self.knots_y),
-            self.coeffs,
-            (self.degree_x, self.degree_y),
-            extrapolate=False,
-        )
+    def _lists(self) -> tuple[list[float], list[float], list[list[float]]]:
+        return self.knots_x.tolist(), self.knots_y.tolist(), self.coeffs.tolist()
+
+    def _at(self, x: float, y: float) -> float:
+        """s(x, y) at one point inside the range, on Python floats (as :func:`_evaluate_2d`)."""
+        tx, ty, c = self._lists
+        kx, ky = self.degree_x, self.degree_y
+        ix, iy = _interval_at(tx, kx, x), _interval_at(ty, ky, y)
+        bx, by = _basis_at(tx, kx, ix, x), _basis_at(ty, ky, iy, y)
+        out = 0.0
+        for a in range(kx + 1):
+            row = c[ix + a - kx]
+            for b in range(ky + 1):
+                out += row[iy + b - ky] * (bx[a] * by[b])
+        return out
 
     @cached_property
     def _casadi_function(self) -> ca.Function:
@@ -707,11 +934,11 @@ class BSpline2D:
                 return _call_local(self, self._local_sx, x, y)
             return _call_symbolic(self._casadi_function, x, y)
         xb, yb = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-        points = np.stack(
-            [np.clip(xb, self.x_min, self.x_max), np.clip(yb, self.y_min, self.y_max)], axis=-1
-        )
-        values = self._scipy(points)
-        return float(values) if values.ndim == 0 else values
+        xc, yc = np.clip(xb, self.x_min, self.x_max), np.clip(yb, self.y_min, self.y_max)
+        if xc.ndim == 0:
+            return self._at(float(xc), float(yc))
+        return _evaluate_2d(self.knots_x, self.knots_y, self.coeffs, self.degree_x,
+                            self.degree_y, xc, yc)
 
     def partial(self, dx: int = 0, dy: int = 0) -> BSpline2D:
         """Return the partial derivative d^(dx+dy) s / dx^dx dy^dy as a spline on the same range.
@@ -733,14 +960,9 @@ class BSpline2D:
             raise ValueError(
                 f"orders must be in [0, {self.degree_x}] x [0, {self.degree_y}], got {dx}, {dy}"
             )
-        tx, c, kx = self.knots_x, self.coeffs, self.degree_x
-        if dx:
-            d = BSpline(tx, c, kx, axis=0).derivative(dx)
-            tx, c, kx = d.t, d.c[: d.t.size - d.k - 1], d.k  # drop scipy's padding
-        ty, ky = self.knots_y, self.degree_y
-        if dy:
-            d = BSpline(ty, c.T, ky, axis=0).derivative(dy)
-            ty, c, ky = d.t, d.c[: d.t.size - d.k - 1].T, d.k
+        tx, c, kx = _differentiate(self.knots_x, self.coeffs, self.degree_x, dx)
+        ty, ct, ky = _differentiate(self.knots_y, c.T, self.degree_y, dy)
+        c = ct.T
         return BSpline2D(tx, ty, c, kx, ky, self.x_min, self.x_max, self.y_min, self.y_max)
 
     def __getstate__(self) -> dict[str, Any]:
@@ -762,7 +984,9 @@ class SplineStack1D:
 
     One evaluation of the B-spline basis serves every spline (scipy's ``BSpline`` with
     vector-valued coefficients): the values are those of each spline called alone, bit for
-    bit (the same basis values and the same sum, per coefficient column).
+    bit (the same basis values and the same sum, per coefficient column). The stacks serve the
+    slow control's searches, many points at a time, where scipy's compiled evaluation is
+    faster than numpy's: they import ``scipy.interpolate`` when built.
 
     Parameters
     ----------
@@ -776,6 +1000,8 @@ class SplineStack1D:
             if not (np.array_equal(s.knots, s0.knots)
                     and (s.degree, s.x_min, s.x_max) == (s0.degree, s0.x_min, s0.x_max)):
                 raise ValueError("the splines of a stack must share knots, degree and range")
+        from scipy.interpolate import BSpline
+
         self._first = s0
         self._scipy = BSpline(s0.knots, np.stack([s.coeffs for s in splines], axis=-1),
                               s0.degree, extrapolate=False)
@@ -792,7 +1018,8 @@ class SplineStack2D:
     """Several :class:`BSpline2D` on the same knots and range, evaluated in one call (numpy).
 
     One evaluation of the B-spline basis serves every spline (scipy's ``NdBSpline`` with
-    vector-valued coefficients): the values are those of each spline called alone.
+    vector-valued coefficients): the values are those of each spline called alone, bit for
+    bit. Like :class:`SplineStack1D` it imports ``scipy.interpolate`` when built.
 
     Parameters
     ----------
@@ -807,6 +1034,8 @@ class SplineStack2D:
                     and (s.degree_x, s.degree_y, s.x_min, s.x_max, s.y_min, s.y_max)
                     == (s0.degree_x, s0.degree_y, s0.x_min, s0.x_max, s0.y_min, s0.y_max)):
                 raise ValueError("the splines of a stack must share knots, degrees and range")
+        from scipy.interpolate import NdBSpline
+
         self._first = s0
         self._scipy = NdBSpline((s0.knots_x, s0.knots_y),
                                 np.stack([s.coeffs for s in splines], axis=-1),

@@ -38,7 +38,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ssto_cli import ocp
 from ssto_cli.model import orbit
@@ -293,6 +292,8 @@ def _altitude_on_q(model: AscentModel, speed: float, q: float, lo: float, hi: fl
         return lo
     if f(hi) > 0:
         return hi
+    from scipy.optimize import brentq  # its import costs more than a warm start's build
+
     return brentq(f, lo, hi, xtol=1.0)
 
 

@@ -20,10 +20,12 @@ place (``os.replace``), so a reader never sees a partial file and concurrent wri
 entry leave one complete copy.
 
 Where: ``$SSTO_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/ssto-cli/slow`` (by default
-``~/.cache/ssto-cli/slow``). ``SSTO_CACHE_DIR=off`` switches the cache off. Entries are small
-(about 40 kB); deleting the directory is always safe. Its ``native`` subdirectory holds the
-slow control's Eq. (21) compiled to machine code (:func:`ssto_cli.numerics.compiled.native`),
-built by the first process that needs it.
+``~/.cache/ssto-cli/slow``; :func:`ssto_cli.numerics.cachedir.cache_directory`).
+``SSTO_CACHE_DIR=off`` switches the cache off. Entries are small (about 40 kB); deleting the
+directory is always safe. Its ``native`` subdirectory holds the slow control's Eq. (21)
+compiled to machine code (:func:`ssto_cli.numerics.compiled.native`), built by the first
+process that needs it; its ``splines`` subdirectory the fitted splines' coefficients
+(:mod:`ssto_cli.numerics.spline`).
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ import scipy
 
 from ssto_cli.model.case import Case
 from ssto_cli.model.dynamics import AscentModel
+from ssto_cli.numerics.cachedir import CACHE_ENV, cache_directory
 from ssto_cli.reduced.reduce import ReducedTrajectory, reduced_trajectory
 from ssto_cli.results.record import package_digest
 
@@ -52,8 +55,6 @@ __all__ = ["CACHE_ENV", "NATIVE_ENV", "cache_directory", "cached_reduced_traject
            "native_directory",
            "trajectory_digest"]
 
-CACHE_ENV = "SSTO_CACHE_DIR"
-"""Environment variable naming the cache directory; ``off`` switches the cache off."""
 NATIVE_ENV = "SSTO_NATIVE_DIR"
 """Environment variable naming the directory of the compiled functions (default: the cache
 directory's ``native``)."""
@@ -61,15 +62,6 @@ FORMAT = "slow-trajectory-1"
 """Version of the entries' layout (part of the digest)."""
 _PACKAGES: tuple[str, ...] | None = None
 """The subpackages of ``ssto_cli`` whose code is hashed (None: the whole package)."""
-
-
-def cache_directory() -> Path | None:
-    """The cache directory, or None when the cache is switched off."""
-    value = os.environ.get(CACHE_ENV)
-    if value is not None:
-        return None if value.strip().lower() in ("off", "0", "no", "false", "") else Path(value)
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "ssto-cli" / "slow"
 
 
 def native_directory() -> Path | None:
