@@ -421,10 +421,30 @@ def test_2d_numpy_evaluation_is_ndbsplines_bit_for_bit(degree):
     others = [_random_2d(degree) for _ in range(2)]
     same = [BSpline2D(s.knots_x, s.knots_y, o.coeffs, *degree, s.x_min, s.x_max, s.y_min,
                       s.y_max) for o in others]
-    stack = SplineStack2D([s, *same])
     ref = NdBSpline((s.knots_x, s.knots_y), np.stack([t.coeffs for t in (s, *same)], axis=-1),
-                    degree, extrapolate=False)
-    assert np.array_equal(stack(xs, ys), ref(np.stack([xs, ys], axis=-1)).T)
+                    degree, extrapolate=False)(np.stack([xs, ys], axis=-1))
+    for through_scipy in (True, False):  # before scipy.interpolate is imported: numpy
+        stack = SplineStack2D([s, *same])
+        if not through_scipy:
+            stack._through_scipy = lambda: None
+        assert np.array_equal(stack(xs, ys), ref.T)
+        m = xs.size // 2 * 2
+        assert np.array_equal(stack(xs[:m].reshape(2, -1), ys[:m].reshape(2, -1)),
+                              np.moveaxis(ref[:m].reshape(2, -1, 3), -1, 0))
+
+
+def test_1d_stack_in_numpy_and_through_scipy_bit_for_bit(wiggly):
+    other = BSpline1D(wiggly.knots, RNG.normal(size=wiggly.coeffs.size), wiggly.degree,
+                      wiggly.x_min, wiggly.x_max)
+    x = _inside_and_on_knots(wiggly.knots, wiggly.x_min - 1.0, wiggly.x_max + 1.0)
+    expected = np.stack([wiggly(x), other(x)])
+    for through_scipy in (True, False):
+        stack = SplineStack1D([wiggly, other])
+        if not through_scipy:
+            stack._through_scipy = lambda: None
+        assert np.array_equal(stack(x), expected)
+        m = x.size // 2 * 2
+        assert np.array_equal(stack(x[:m].reshape(2, -1)), expected[:, :m].reshape(2, 2, -1))
 
 
 def test_taylor_tables_are_scipys_derivatives_bit_for_bit(wiggly):

@@ -56,6 +56,7 @@ from numpy.typing import ArrayLike
 
 from ssto_cli.model.constants import G0
 from ssto_cli.numerics import xp
+from ssto_cli.numerics.roots import brent_root
 from ssto_cli.numerics.spline import BSpline1D, SplineStack1D, share_cells
 
 __all__ = [
@@ -644,9 +645,8 @@ def _solve_altitude(fn: Any, target: float, what: str, atm: SmoothAtmosphere) ->
         return lo
     if f_hi == 0.0:
         return hi
-    from scipy.optimize import brentq  # only where an altitude is solved for
-
-    return float(brentq(lambda z: fn(z) - target, lo, hi, xtol=1e-6, rtol=1e-14))
+    # Brent's method without scipy.optimize, whose import costs more than a warm start's build
+    return brent_root(lambda z: float(fn(z)) - target, lo, hi, xtol=1e-6, rtol=1e-14)
 
 
 def altitude_for_dynamic_pressure(

@@ -68,6 +68,7 @@ import bisect
 import hashlib
 import math
 import os
+import sys
 import tempfile
 import threading
 import zipfile
@@ -199,6 +200,7 @@ def _differentiate(t: np.ndarray, c: np.ndarray, k: int, n: int
 # process whose splines were fitted before does not import scipy.interpolate to build them.
 
 _FIT_FORMAT = "spline-fit-1"
+_SCIPY_INTERPOLATE = "scipy.interpolate"
 
 
 def _fit_directory() -> Path | None:
@@ -986,7 +988,9 @@ class SplineStack1D:
     vector-valued coefficients): the values are those of each spline called alone, bit for
     bit (the same basis values and the same sum, per coefficient column). The stacks serve the
     slow control's searches, many points at a time, where scipy's compiled evaluation is
-    faster than numpy's: they import ``scipy.interpolate`` when built.
+    faster than numpy's: once ``scipy.interpolate`` is imported in the process (the slow
+    control's table imports it) they evaluate through it, before that in numpy (the same
+    values), so that a command that needs none of it does not import it for a few calls.
 
     Parameters
     ----------
@@ -1000,17 +1004,25 @@ class SplineStack1D:
             if not (np.array_equal(s.knots, s0.knots)
                     and (s.degree, s.x_min, s.x_max) == (s0.degree, s0.x_min, s0.x_max)):
                 raise ValueError("the splines of a stack must share knots, degree and range")
-        from scipy.interpolate import BSpline
-
         self._first = s0
-        self._scipy = BSpline(s0.knots, np.stack([s.coeffs for s in splines], axis=-1),
-                              s0.degree, extrapolate=False)
+        self._coeffs = np.stack([s.coeffs for s in splines], axis=-1)
+        self._scipy: Any = None
+
+    def _through_scipy(self) -> Any:
+        if self._scipy is None and _SCIPY_INTERPOLATE in sys.modules:
+            from scipy.interpolate import BSpline
+
+            self._scipy = BSpline(self._first.knots, self._coeffs, self._first.degree,
+                                  extrapolate=False)
+        return self._scipy
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Values at the clamped points: an array (number of splines, *shape of x)."""
         s = self._first
         xc = np.clip(np.asarray(x, dtype=float), s.x_min, s.x_max)
-        values = self._scipy(xc)
+        through = self._through_scipy()
+        values = (_evaluate_1d(s.knots, self._coeffs, s.degree, xc) if through is None
+                  else through(xc))
         return values.T if xc.ndim == 1 else np.moveaxis(values, -1, 0)
 
 
@@ -1019,7 +1031,8 @@ class SplineStack2D:
 
     One evaluation of the B-spline basis serves every spline (scipy's ``NdBSpline`` with
     vector-valued coefficients): the values are those of each spline called alone, bit for
-    bit. Like :class:`SplineStack1D` it imports ``scipy.interpolate`` when built.
+    bit. Like :class:`SplineStack1D` it evaluates through scipy once ``scipy.interpolate`` is
+    imported in the process, in numpy before.
 
     Parameters
     ----------
@@ -1034,24 +1047,36 @@ class SplineStack2D:
                     and (s.degree_x, s.degree_y, s.x_min, s.x_max, s.y_min, s.y_max)
                     == (s0.degree_x, s0.degree_y, s0.x_min, s0.x_max, s0.y_min, s0.y_max)):
                 raise ValueError("the splines of a stack must share knots, degrees and range")
-        from scipy.interpolate import NdBSpline
-
         self._first = s0
-        self._scipy = NdBSpline((s0.knots_x, s0.knots_y),
-                                np.stack([s.coeffs for s in splines], axis=-1),
-                                (s0.degree_x, s0.degree_y), extrapolate=False)
+        self._coeffs = np.stack([s.coeffs for s in splines], axis=-1)
+        self._scipy: Any = None
+
+    def _through_scipy(self) -> Any:
+        if self._scipy is None and _SCIPY_INTERPOLATE in sys.modules:
+            from scipy.interpolate import NdBSpline
+
+            s0 = self._first
+            self._scipy = NdBSpline((s0.knots_x, s0.knots_y), self._coeffs,
+                                    (s0.degree_x, s0.degree_y), extrapolate=False)
+        return self._scipy
 
     def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Values at the clamped points: an array (number of splines, *broadcast shape)."""
         s = self._first
+        through = self._through_scipy()
+        if through is None:
+            xb, yb = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+            values = _evaluate_2d(s.knots_x, s.knots_y, self._coeffs, s.degree_x, s.degree_y,
+                                  np.clip(xb, s.x_min, s.x_max), np.clip(yb, s.y_min, s.y_max))
+            return values.T if xb.ndim == 1 else np.moveaxis(values, -1, 0)
         if (isinstance(x, np.ndarray) and isinstance(y, np.ndarray) and x.ndim == 1
                 and x.shape == y.shape and x.dtype == y.dtype == np.float64):
             # flat points (the slow control's grids): clamped straight into the point table
             points = np.empty((x.size, 2))
             np.clip(x, s.x_min, s.x_max, out=points[:, 0])
             np.clip(y, s.y_min, s.y_max, out=points[:, 1])
-            return self._scipy(points).T
+            return through(points).T
         xb, yb = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         points = np.stack([np.clip(xb, s.x_min, s.x_max), np.clip(yb, s.y_min, s.y_max)],
                           axis=-1)
-        return np.moveaxis(self._scipy(points), -1, 0)
+        return np.moveaxis(through(points), -1, 0)
