@@ -354,15 +354,25 @@ def export(
 
 
 @app.command(short_help="Print the JSON Schema of a case file (for editors).")
-def schema() -> None:
+def schema(
+    sweep_file: Annotated[bool, typer.Option(
+        "--sweep", help="The sweep file's schema instead (ssto sweep SWEEP.yaml).")] = False,
+) -> None:
     """Print the JSON Schema of a case file, for editors that check YAML as it is typed.
 
     Dimensional fields are strings with a unit of their dimension ("2000 lbf/ft**2"), as case
     files write them. Save it and point the editor's YAML support at it, for example a first
-    line '# yaml-language-server: $schema=case.schema.json' in the case file.
+    line '# yaml-language-server: $schema=case.schema.json' in the case file. With --sweep,
+    the schema of a sweep file (base case, command, swept parameters, ties).
 
-    Example: ssto schema > case.schema.json
+    Example: ssto schema > case.schema.json; ssto schema --sweep > sweep.schema.json
     """
+    if sweep_file:
+        from ssto_cli.batch.sweep import SweepFile
+        from ssto_cli.io.json_schema import file_json_schema
+
+        typer.echo(json.dumps(file_json_schema(SweepFile, "ssto-cli sweep file"), indent=2))
+        return
     from ssto_cli.io.json_schema import case_json_schema
 
     typer.echo(json.dumps(case_json_schema(), indent=2))

@@ -214,10 +214,6 @@ class Sweep:
     cases: list[SweepCase]
 
 
-def _problem(path: Path, field_: str, message: str) -> CaseError:
-    return CaseError(path, [(field_, message)])
-
-
 def _get(data: Any, dotted: str) -> Any:
     """The value at ``dotted`` in ``data``; None where it is not set."""
     for part in dotted.split("."):
@@ -256,14 +252,15 @@ exist or does not accept the options (the command line passes its own parser's c
 
 
 # --- the sweep file as a pydantic model -----------------------------------------------------
-def _number(value: Any, start: Any) -> float:
-    """``value`` as a finite number in the unit of a range's ``start`` (``ValueError`` if not)."""
-    m = _NUMBER.match(start) if isinstance(start, str) else None
-    unit = m.group(2) if m else ""
-    if isinstance(value, bool) or not isinstance(value, int | float | str) or (
-            isinstance(start, str) and not unit):
-        raise ValueError(f"expected a number, or a number with a unit such as '1500 lbf/ft**2'; "
-                         f"got {short_repr(value if isinstance(start, str) else start)}")
+def _in_unit_of(start: Any, value: Any) -> float:
+    """``value`` as a finite number in the unit of a range's ``start`` (``ValueError`` if not).
+
+    A bare ``start`` takes bare numbers; a ``start`` with a unit, any unit of its dimension.
+    """
+    unit = (m.group(2) if (m := _NUMBER.match(start)) else "") if isinstance(start, str) else None
+    if isinstance(value, bool) or not isinstance(value, int | float | str) or unit == "":
+        raise ValueError("expected a number, or a number with a unit such as '1500 lbf/ft**2'; "
+                         f"got {short_repr(value)}")
     try:
         number = magnitude_in(str(value), unit) if unit else float(value)
     except (UnitError, ValueError) as exc:
@@ -296,7 +293,7 @@ class SweepRange(BaseModel):
     @classmethod
     def _finite(cls, value: Any, info: ValidationInfo) -> Any:
         if "start" in info.data or info.field_name == "start":  # else from is reported
-            _number(value, info.data.get("start", value))
+            _in_unit_of(info.data.get("start", value), value)
         return value
 
     @model_validator(mode="after")
@@ -305,20 +302,19 @@ class SweepRange(BaseModel):
             raise ValueError("a range needs from, to and one of steps (the number of values) or "
                              "step; such as {from: '1500 lbf/ft**2', to: '2500 lbf/ft**2', "
                              "steps: 3}")
-        lo, hi = _number(self.start, self.start), _number(self.to, self.start)
-        step = _number(self.step, self.start) if self.step is not None else 1.0
-        if step == 0.0 or not 0 <= (hi - lo) / step < _MAX_CASES:
-            raise ValueError(f"step: expected a step of the sign of to - from giving at most "
-                             f"{_MAX_CASES} values; got {short_repr(self.step)}")
+        self.values()  # a step of the wrong sign, or too small
         return self
 
     def values(self) -> list[Any]:
         """The values, written in the unit of ``from`` (whole numbers if all ends are)."""
-        lo, hi = _number(self.start, self.start), _number(self.to, self.start)
+        lo, hi = _in_unit_of(self.start, self.start), _in_unit_of(self.start, self.to)
         if self.steps is not None:
             values = [lo + (hi - lo) * k / max(self.steps - 1, 1) for k in range(self.steps)]
         else:
-            step = _number(self.step, self.start)
+            step = _in_unit_of(self.start, self.step)
+            if step == 0.0 or not 0 <= (hi - lo) / step < _MAX_CASES:
+                raise ValueError(f"step: expected a step of the sign of to - from giving at "
+                                 f"most {_MAX_CASES} values; got {short_repr(self.step)}")
             values = [lo + k * step for k in range(int((hi - lo) / step * (1 + 1e-12)) + 1)]
         if isinstance(self.start, str):
             return [f"{v:.12g} {_NUMBER.match(self.start).group(2)}" for v in values]  # type: ignore[union-attr]
@@ -327,26 +323,21 @@ class SweepRange(BaseModel):
         return [float(f"{v:.12g}") for v in values]
 
 
-def _not_empty(values: list[Any]) -> list[Any]:
-    if not values:
-        raise ValueError("the list is empty; expected at least one value")
-    return values
-
-
 def _case_field(dotted: str) -> str:
-    """``dotted`` if it names a field of a case file (``ValueError`` saying why not)."""
-    from ssto_cli.io.schema import CaseConfig, _model_in
+    """``dotted`` if it names a field of a case file (``ValueError`` saying why not).
 
-    model: Any = CaseConfig
-    parts = dotted.split(".")
-    for k, part in enumerate(parts):
-        fields, where = getattr(model, "model_fields", None), ".".join(parts[:k])
-        if not fields or part not in fields:
-            raise ValueError(f"unknown path: no field {part!r} in {where or 'a case file'}; "
-                             f"expected one of {', '.join(sorted(fields))}" if fields else
+    The case schema's own walk (:func:`ssto_cli.io.schema._walk`) follows the path.
+    """
+    from ssto_cli.io.schema import CaseConfig, _allowed_keys, _walk
+
+    parts = tuple(dotted.split("."))
+    for k in range(len(parts)):
+        if _walk(CaseConfig, parts[:k + 1]) is None:
+            keys, where = _allowed_keys(CaseConfig, parts[:k]), ".".join(parts[:k])
+            raise ValueError(f"unknown path: no field {parts[k]!r} in {where or 'a case file'}; "
+                             f"expected one of {', '.join(keys)}" if keys else
                              f"{where} has no fields below it")
-        model = _model_in(fields[part].annotation)
-    if model is not None:
+    if (model := _walk(CaseConfig, parts)[0]) is not None:
         raise ValueError("names the vehicle section; sweep vehicle.file instead"
                          if model.__name__ == "VehicleFile" else
                          "names a section, not a field; expected one of "
@@ -354,15 +345,22 @@ def _case_field(dotted: str) -> str:
     return dotted
 
 
-_Field = Annotated[str, AfterValidator(_case_field)]
-_Parameter = Annotated[
-    Annotated[list[Any], AfterValidator(_not_empty), Tag("sweep-list")]
-    | Annotated[SweepRange, Tag("sweep-range")],
+def _not_swept(target: str, info: ValidationInfo) -> str:
+    if target in info.data.get("parameters", ()):
+        raise ValueError("the field is also swept; expected either a parameter or a tie")
+    return target
+
+
+_CaseField = Annotated[str, AfterValidator(_case_field)]
+_Values = Annotated[
+    Annotated[list[Any], Field(min_length=1), Tag("sweep-list")]
+    | Annotated[SweepRange, AfterValidator(SweepRange.values), Tag("sweep-range")],
     Discriminator(lambda v: "sweep-range" if isinstance(v, dict) else
                   "sweep-list" if isinstance(v, list) else None,
                   custom_error_type="sweep_parameter",
                   custom_error_message="expected a list of values or a range {from, to, steps}"),
 ]
+"""A swept field's values: a list, or a range expanded to its list."""
 
 
 class SweepFile(BaseModel):
@@ -380,50 +378,21 @@ class SweepFile(BaseModel):
     command: Literal["optimize", "reduce", "guide"]
     options: list[StrictStr | StrictInt | StrictFloat] = []
     combine: Literal["product", "zip"] = "product"
-    parameters: dict[_Field, _Parameter] = Field(min_length=1)
-    tie: dict[_Field, _Field] = {}
+    parameters: dict[_CaseField, _Values] = Field(min_length=1)
+    tie: dict[Annotated[_CaseField, AfterValidator(_not_swept)], _CaseField] = {}
     continuation: StrictBool = True
 
     @field_validator("parameters")
     @classmethod
-    def _cases(cls, parameters: dict[str, Any], info: ValidationInfo) -> dict[str, list[Any]]:
-        values = {k: v.values() if isinstance(v, SweepRange) else v for k, v in parameters.items()}
-        lengths = [len(v) for v in values.values()]
+    def _cases(cls, parameters: dict[str, list[Any]], info: ValidationInfo
+               ) -> dict[str, list[Any]]:
+        lengths = [len(v) for v in parameters.values()]
         if info.data.get("combine") == "zip" and len(set(lengths)) > 1:
             raise ValueError("combine: zip needs lists of one length; got " + ", ".join(
-                f"{n}: {len(v)}" for n, v in values.items()))
+                f"{n}: {len(v)}" for n, v in parameters.items()))
         if info.data.get("combine") == "product" and math.prod(lengths) > _MAX_CASES:
             raise ValueError(f"{math.prod(lengths)} cases; expected at most {_MAX_CASES}")
-        return values
-
-    def grid(self) -> list[tuple[int, ...]]:
-        """Each case's index into every parameter's values (snake order for a product)."""
-        lengths = [len(v) for v in self.parameters.values()]  # type: ignore[arg-type]
-        if self.combine == "zip":
-            return [(i,) * len(lengths) for i in range(lengths[0])]
-        return _snake(lengths)
-
-    def check(self, path: Path, base: dict[str, Any], check_options: OptionsChecker | None
-              ) -> None:
-        """What needs the base case or the command's parser: options and ties (``CaseError``)."""
-        for option in (str(o) for o in self.options):
-            if option.split("=", 1)[0] in _RESERVED_OPTIONS:
-                raise _problem(path, "options", f"{option} is set by the sweep itself; "
-                               "expected only the command's other options")
-        try:
-            if check_options is not None:
-                check_options(self.command, [str(o) for o in self.options])
-        except CommandOptionsError as exc:
-            raise _problem(path, exc.field, str(exc)) from None
-        for target, source in self.tie.items():
-            why = ("the field is also swept; expected either a parameter or a tie"
-                   if target in self.parameters else
-                   f"its source {source} is itself tied; expected a parameter or a field of "
-                   "the base case" if source in self.tie else
-                   f"its source {source} is neither swept nor set in the base case"
-                   if source not in self.parameters and _get(base, source) is None else "")
-            if why:
-                raise _problem(path, f"tie.{target}", why)
+        return parameters
 
 
 def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) -> Sweep:
@@ -449,18 +418,36 @@ def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) ->
     name, options, base = spec.name or path.stem, [str(o) for o in spec.options], \
         (path.parent / spec.base).resolve()
     if not base.is_file():
-        raise _problem(path, "base", f"the base case {base} does not exist; expected a case file "
-                       "relative to the sweep file's directory")
+        raise CaseError(path, [("base", f"the base case {base} does not exist; expected a case "
+                                "file relative to the sweep file's directory")])
     base_data, base_text, _ = read_yaml_file(base, "a case file")
     parse_case_text(base_text, base)  # the base case itself must be good
-    spec.check(path, base_data, check_options)
+    problems = [("options", f"{o} is set by the sweep itself; expected only the command's "
+                 "other options") for o in options if o.split("=", 1)[0] in _RESERVED_OPTIONS]
+    try:
+        if check_options is not None and not problems:
+            check_options(spec.command, options)
+    except CommandOptionsError as exc:
+        problems.append((exc.field, str(exc)))
+    for target, source in spec.tie.items():  # (a tie of a swept field: _not_swept)
+        why = ("is itself tied; expected a parameter or a field of the base case"
+               if source in spec.tie else "is neither swept nor set in the base case"
+               if source not in spec.parameters and _get(base_data, source) is None else "")
+        if why:
+            problems.append((f"tie.{target}", f"its source {source} {why}"))
+    if problems:
+        raise CaseError(path, problems)
+    # the ranges are lists by now (_Values)
     parameters: dict[str, list[Any]] = dict(spec.parameters)  # type: ignore[arg-type]
+    lengths = [len(v) for v in parameters.values()]
+    grid = _snake(lengths) if spec.combine == "product" else [
+        (i,) * len(lengths) for i in range(lengths[0])]
     cases: list[SweepCase] = []
     seen: dict[str, int] = {}
     taken: set[str] = set()
-    for index, idx in enumerate(spec.grid()):
+    for index, idx in enumerate(grid):
         data = copy.deepcopy(base_data)
-        chosen = {n: values[i] for (n, values), i in zip(parameters.items(), idx, strict=True)}
+        chosen = {n: v[i] for (n, v), i in zip(parameters.items(), idx, strict=True)}
         for n, v in chosen.items():
             _set(data, n, v)
         for target, source in spec.tie.items():  # after the parameters
@@ -480,8 +467,8 @@ def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) ->
         dumped["vehicle"] = vehicle_digest(config.vehicle, path)
         digest = canonical_digest({"command": spec.command, "options": options, "case": dumped})
         if (first := seen.setdefault(digest, index)) != index:
-            raise _problem(path, "parameters", f"cases {first + 1} and {index + 1} are the same "
-                           f"case ({label}); expected distinct values")
+            raise CaseError(path, [("parameters", f"cases {first + 1} and {index + 1} are the "
+                                    f"same case ({label}); expected distinct values")])
         # named by what was swept: legends and tables say gains-omega_n-1.03_rad_s
         title = swept_title({n: chosen[n] for n in parameters})
         data["name"] = _file_name(f"{name}-{title}", f"{name}-{index + 1}", taken)

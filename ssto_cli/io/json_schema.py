@@ -12,12 +12,13 @@ from __future__ import annotations
 
 from typing import Any
 
+from pydantic import BaseModel
 from pydantic.json_schema import GenerateJsonSchema, JsonSchemaValue
 from pydantic_core import core_schema
 
 from ssto_cli.model.units import DIMENSIONS
 
-__all__ = ["QUANTITY_PATTERN", "case_json_schema"]
+__all__ = ["QUANTITY_PATTERN", "case_json_schema", "file_json_schema"]
 
 QUANTITY_PATTERN = r"^\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*[^\s\d.+-].*$"
 """A number followed by a unit (``"354000 ft"``, ``"1 g0"``, ``"-0.5 deg"``)."""
@@ -54,10 +55,14 @@ def _standard_bounds(node: Any) -> Any:
             _standard_bounds(v) for k, v in node.items()}
 
 
+def file_json_schema(model: type[BaseModel], title: str) -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of a file checked by ``model``, as a JSON-ready mapping."""
+    schema = _standard_bounds(model.model_json_schema(schema_generator=_UnitStrings))
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **schema, "title": title}
+
+
 def case_json_schema() -> dict[str, Any]:
     """The case file's JSON Schema (draft 2020-12), as a JSON-ready mapping."""
     from ssto_cli.io.schema import CaseConfig
 
-    schema = _standard_bounds(CaseConfig.model_json_schema(schema_generator=_UnitStrings))
-    return {"$schema": "https://json-schema.org/draft/2020-12/schema",
-            "title": "ssto-cli case file", **schema}
+    return file_json_schema(CaseConfig, "ssto-cli case file")

@@ -231,12 +231,16 @@ def validation_problems(
             message = _MESSAGES[kind] + f"; got {_short(err.get('input'))}"
         elif kind == "missing":
             message = f"the list is too short: item {int(loc[-1]) + 1} is missing"
+        elif kind == "too_short" and err.get("ctx", {}).get("actual_length") == 0 and (
+                ctx_type := err["ctx"].get("field_type")) in ("List", "Dictionary"):
+            message = ("the list is empty; expected at least one value" if ctx_type == "List"
+                       else "the mapping is empty; expected at least one entry")
         elif kind == "value_error":
             message = str(err.get("msg", "")).removeprefix("Value error, ")
         elif kind in _BOUNDS:
             message = str(err.get("msg", kind))
             for lead in ("Input should be ", "Tuple should have ", "List should have ",
-                         "String should have "):
+                         "Dictionary should have ", "String should have "):
                 message = message.removeprefix(lead)
             message = "expected " + message.replace(" after validation", "")
             message += f"; got {_short(err.get('input'))}"
