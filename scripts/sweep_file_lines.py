@@ -5,15 +5,15 @@ Usage: python scripts/sweep_file_lines.py [--list]
 The measure: the lines of the top-level definitions below (constants, models, validators,
 ``load_sweep``, the range expansion and their helpers, the command-options check included
 wherever it lives), blank lines, comment lines and docstrings (module, class, function and
-attribute docstrings) left out. Left out of both counts: the machinery the sweep file shares
+attribute docstrings) left out. Left out of every count: the machinery the sweep file shares
 with case files (the YAML reader, ``validation_problems``, the unit parser), the dataclasses
 the expansion returns (``Sweep``, ``SweepCase``, the same fields then and now) and the case
 naming by swept values (``swept_title``, ``_file_name``, issue 14 item 10, added after the
-hand-written version; the lines of ``load_sweep`` that call them are counted).
+hand-written version; the lines of the expansion that call them are counted).
 
-"then" is the hand-written version, ``ssto_cli/batch/sweep.py`` at fe5d8c7^ (the last commit
-before the one that first checked sweep files with a pydantic model); "now" is the working
-tree. ``--list`` prints each definition's count.
+"hand-written" is ``ssto_cli/batch/sweep.py`` at fe5d8c7^ (the last commit before the one that
+first checked sweep files with a pydantic model); "ad3ab45" the pydantic version this count
+started from; "now" the working tree. ``--list`` prints each definition's count.
 """
 
 import argparse
@@ -26,18 +26,26 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 HAND_WRITTEN = "fe5d8c7^"
 
-THEN: dict[str, tuple[str, ...]] = {"ssto_cli/batch/sweep.py": (
-    "_RESERVED_OPTIONS", "_SWEEP_KEYS", "_RANGE_KEYS", "_MAX_CASES", "_NUMBER", "_problem",
-    "_schema_problem", "_split_number", "expand_range", "_get", "_set", "_snake",
-    "_command_options", "load_sweep")}
-NOW: dict[str, tuple[str, ...]] = {
-    "ssto_cli/batch/sweep.py": (
-        "_RESERVED_OPTIONS", "_MAX_CASES", "_NUMBER", "_get", "_set", "_snake",
-        "CommandOptionsError", "OptionsChecker", "_in_unit_of", "_End", "SweepRange",
-        "_case_field", "_not_swept", "_CaseField", "_Values", "SweepFile",
-        "load_sweep"),
-    "ssto_cli/cli.py": ("_check_command_options",),
+VERSIONS: dict[str, tuple[str | None, dict[str, tuple[str, ...]]]] = {
+    "hand-written": (HAND_WRITTEN, {"ssto_cli/batch/sweep.py": (
+        "_RESERVED_OPTIONS", "_SWEEP_KEYS", "_RANGE_KEYS", "_MAX_CASES", "_NUMBER", "_problem",
+        "_schema_problem", "_split_number", "expand_range", "_get", "_set", "_snake",
+        "_command_options", "load_sweep")}),
+    "ad3ab45": ("ad3ab45", {
+        "ssto_cli/batch/sweep.py": (
+            "_RESERVED_OPTIONS", "_MAX_CASES", "_NUMBER", "_problem", "_get", "_set", "_snake",
+            "CommandOptionsError", "OptionsChecker", "_number", "_End", "SweepRange",
+            "_not_empty", "_case_field", "_Field", "_Parameter", "SweepFile", "load_sweep"),
+        "ssto_cli/cli.py": ("_check_command_options",)}),
+    "now": (None, {
+        "ssto_cli/batch/sweep.py": (
+            "_RESERVED_OPTIONS", "_MAX_CASES", "_NUMBER", "_get", "_set", "_snake",
+            "CommandOptionsError", "OptionsChecker", "_in_unit_of", "_End", "SweepRange",
+            "_case_field", "_not_swept", "_CaseField", "_Values", "SweepFile", "load_sweep",
+            "_expand"),
+        "ssto_cli/cli.py": ("_check_command_options",)}),
 }
+"""Each version: its git revision (None: the working tree) and the definitions counted."""
 
 
 def code_lines(source: str, names: tuple[str, ...]) -> dict[str, int]:
@@ -85,17 +93,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--list", action="store_true", help="each definition's count")
     args = parser.parse_args()
-    then, now = measure(THEN, HAND_WRITTEN), measure(NOW, None)
-    for label, counts in (("then", then), ("now", now)):
+    totals = {}
+    for label, (rev, files) in VERSIONS.items():
+        counts = measure(files, rev)
         missing = [k for k, v in counts.items() if v == 0]
         if missing:
             raise SystemExit(f"{label}: not defined: {', '.join(missing)}")
-        if args.list:
-            for key, n in counts.items():
-                print(f"  {label:4} {n:4}  {key}")
-    a, b = sum(then.values()), sum(now.values())
-    print(f"hand-written ({HAND_WRITTEN}): {a} lines; now: {b} lines; {b / a:.0%} "
-          f"({'at most half: met' if 2 * b <= a else 'more than half: not met'})")
+        for key, n in counts.items() if args.list else ():
+            print(f"  {label:12} {n:4}  {key}")
+        totals[label] = sum(counts.values())
+    first = totals["hand-written"]
+    for label, n in totals.items():
+        print(f"{label:12} {n:4} lines  {n / first:4.0%} of the hand-written")
+    print("at most half: " + ("met" if 2 * totals["now"] <= first else "not met"))
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 of `ssto reduce` through the real CLI (a failing case, an interrupted sweep, a Dask cluster)."""
 
 import csv
+import json
 import os
 import signal
 import subprocess
@@ -13,6 +14,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+import yaml
 from pydantic import ValidationError
 from typer.testing import CliRunner
 
@@ -159,6 +161,44 @@ def test_bad_sweep_files_exit_2_before_anything_runs(tmp_path, body, field, says
     assert says in res.stderr
     assert not out.exists()
     assert "Traceback" not in res.stderr
+
+
+def test_sweep_file_problems_name_the_field_and_quote_what_is_written(tmp_path):
+    # a range end of the wrong type is quoted as written (not the from value)
+    path = sweep_file(tmp_path, "command: reduce\nparameters:\n  target.final_mach: "
+                      "{from: 1, to: true, steps: 2}\n")
+    with pytest.raises(CaseError, match=r"target\.final_mach\.to: expected a number.*got True"):
+        load_sweep(path)
+    path = sweep_file(tmp_path, "command: reduce\nparameters: {}\n")
+    with pytest.raises(CaseError, match="parameters: the mapping is empty"):
+        load_sweep(path)
+    # the options and the ties are reported together
+    path = sweep_file(tmp_path, "command: reduce\noptions: ['--plot', 'x']\nparameters:\n"
+                      "  target.final_mach: [21]\ntie:\n  initial.mach: guidance.nothing\n"
+                      "  constraints.heating.limit: initial.mach\n")
+    with pytest.raises(CaseError) as info:
+        load_sweep(path)
+    assert [f for f, _ in info.value.problems] == ["tie.initial.mach"]  # an unknown path first
+    path.write_text(path.read_text().replace("guidance.nothing", "numerics.mesh_nodes"))
+    with pytest.raises(CaseError) as info:
+        load_sweep(path)
+    assert info.value.problems == [
+        ("options", "--plot is set by the sweep itself; expected only the command's other "
+                    "options"),
+        ("tie.constraints.heating.limit", "its source initial.mach is itself tied; expected a "
+                                          "parameter or a field of the base case")]
+
+
+def test_schema_sweep_prints_the_sweep_files_json_schema():
+    res = runner.invoke(app, ["schema", "--sweep"])
+    assert res.exit_code == 0, res.output
+    schema = json.loads(res.stdout)
+    assert schema["$schema"].endswith("2020-12/schema") and schema["title"] == "ssto-cli sweep file"
+    assert schema["required"] == ["base", "command", "parameters"]
+    one_of = schema["properties"]["parameters"]["additionalProperties"]["oneOf"]
+    assert {"items": {}, "minItems": 1, "type": "array"} in one_of
+    for sweep in (ROOT / "configs" / "sweeps").glob("*.yaml"):  # every key the schema's
+        assert set(yaml.safe_load(sweep.read_text())) <= set(schema["properties"]), sweep
 
 
 # --- the runner -----------------------------------------------------------------------------

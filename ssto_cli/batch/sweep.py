@@ -20,10 +20,13 @@ and the step of a range carry units like any case value, in any unit of the same
 the values are written in the unit of ``from``. A tie copies a field's value (as written)
 into another field after the parameters are set.
 
-The file is checked by the pydantic model :class:`SweepFile` (ranges by :class:`SweepRange`;
-``SweepFile.model_json_schema()`` is its JSON Schema). The number of cases is counted before
-any is built (at most 10,000; range ends and steps finite), and values quoted in messages are
-shortened. Every expanded case is checked with the case schema and resolved (vehicle, initial
+The file is checked by the pydantic model :class:`SweepFile`: a parameter is a discriminated
+union of a list and a :class:`SweepRange` (expanded to its list as it is validated), the paths
+are walked through the case schema, a tie of a swept field is refused by the key's validator
+(``ssto schema --sweep`` prints its JSON Schema). What needs the base case or the command's
+parser (the options, a tie's source) is checked by :meth:`SweepFile.problems`. The number of
+cases is counted before any is built (at most 10,000; range ends and steps finite), and values
+quoted in messages are shortened. Every expanded case is checked with the case schema and resolved (vehicle, initial
 altitude) before anything runs; a bad sweep file raises :class:`ssto_cli.io.cases.CaseError`
 naming the file and the field, and nothing is written.
 
@@ -394,6 +397,36 @@ class SweepFile(BaseModel):
             raise ValueError(f"{math.prod(lengths)} cases; expected at most {_MAX_CASES}")
         return parameters
 
+    def values(self) -> dict[str, list[Any]]:
+        """Each swept field's values (a range's expanded by now)."""
+        return dict(self.parameters)  # type: ignore[arg-type]
+
+    def grid(self) -> list[tuple[int, ...]]:
+        """Each case's index into every parameter's values (snake order for a product)."""
+        lengths = [len(v) for v in self.values().values()]
+        if self.combine == "zip":
+            return [(i,) * len(lengths) for i in range(lengths[0])]
+        return _snake(lengths)
+
+    def problems(self, base: dict[str, Any], check_options: OptionsChecker | None
+                 ) -> list[tuple[str, str]]:
+        """``(field, message)`` of what needs the base case or the command's parser to check."""
+        options = [str(o) for o in self.options]
+        problems = [("options", f"{o} is set by the sweep itself; expected only the command's "
+                     "other options") for o in options if o.split("=", 1)[0] in _RESERVED_OPTIONS]
+        try:
+            if check_options is not None and not problems:
+                check_options(self.command, options)
+        except CommandOptionsError as exc:
+            problems.append((exc.field, str(exc)))
+        for target, source in self.tie.items():  # (a tie of a swept field: _not_swept)
+            why = ("is itself tied; expected a parameter or a field of the base case"
+                   if source in self.tie else "is neither swept nor set in the base case"
+                   if source not in self.parameters and _get(base, source) is None else "")
+            if why:
+                problems.append((f"tie.{target}", f"its source {source} {why}"))
+        return problems
+
 
 def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) -> Sweep:
     """Read a sweep file, expand its cases and check every one of them.
@@ -415,37 +448,28 @@ def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) ->
         spec = SweepFile.model_validate(read_yaml_file(path, "a sweep file")[0])
     except ValidationError as exc:
         raise CaseError(path, validation_problems(exc, SweepFile)) from None
-    name, options, base = spec.name or path.stem, [str(o) for o in spec.options], \
-        (path.parent / spec.base).resolve()
+    base = (path.parent / spec.base).resolve()
     if not base.is_file():
         raise CaseError(path, [("base", f"the base case {base} does not exist; expected a case "
                                 "file relative to the sweep file's directory")])
     base_data, base_text, _ = read_yaml_file(base, "a case file")
     parse_case_text(base_text, base)  # the base case itself must be good
-    problems = [("options", f"{o} is set by the sweep itself; expected only the command's "
-                 "other options") for o in options if o.split("=", 1)[0] in _RESERVED_OPTIONS]
-    try:
-        if check_options is not None and not problems:
-            check_options(spec.command, options)
-    except CommandOptionsError as exc:
-        problems.append((exc.field, str(exc)))
-    for target, source in spec.tie.items():  # (a tie of a swept field: _not_swept)
-        why = ("is itself tied; expected a parameter or a field of the base case"
-               if source in spec.tie else "is neither swept nor set in the base case"
-               if source not in spec.parameters and _get(base_data, source) is None else "")
-        if why:
-            problems.append((f"tie.{target}", f"its source {source} {why}"))
-    if problems:
+    if problems := spec.problems(base_data, check_options):
         raise CaseError(path, problems)
-    # the ranges are lists by now (_Values)
-    parameters: dict[str, list[Any]] = dict(spec.parameters)  # type: ignore[arg-type]
-    lengths = [len(v) for v in parameters.values()]
-    grid = _snake(lengths) if spec.combine == "product" else [
-        (i,) * len(lengths) for i in range(lengths[0])]
+    name = spec.name or path.stem
+    return Sweep(path, name, base, spec.command, tuple(map(str, spec.options)), spec.combine,
+                 spec.values(), dict(spec.tie), spec.continuation,
+                 _expand(spec, path, name, base, base_data))
+
+
+def _expand(spec: SweepFile, path: Path, name: str, base: Path, base_data: dict[str, Any]
+            ) -> list[SweepCase]:
+    """The cases of a checked sweep file, each checked with the case schema and resolved."""
+    options, parameters = list(map(str, spec.options)), spec.values()
     cases: list[SweepCase] = []
     seen: dict[str, int] = {}
     taken: set[str] = set()
-    for index, idx in enumerate(grid):
+    for index, idx in enumerate(spec.grid()):
         data = copy.deepcopy(base_data)
         chosen = {n: v[i] for (n, v), i in zip(parameters.items(), idx, strict=True)}
         for n, v in chosen.items():
@@ -474,8 +498,7 @@ def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) ->
         data["name"] = _file_name(f"{name}-{title}", f"{name}-{index + 1}", taken)
         data["description"] = f"{name} sweep, case {index + 1}: {title}"
         cases.append(SweepCase(index, tuple(idx), chosen, data, digest, case_digest(config, path)))
-    return Sweep(path, name, base, spec.command, tuple(options), spec.combine, parameters,
-                 dict(spec.tie), spec.continuation, cases)
+    return cases
 
 
 # --- running one case -----------------------------------------------------------------------
