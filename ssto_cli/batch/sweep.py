@@ -26,9 +26,9 @@ are walked through the case schema, a tie of a swept field is refused by the key
 (``ssto schema --sweep`` prints its JSON Schema). What needs the base case or the command's
 parser (the options, a tie's source) is checked by :meth:`SweepFile.problems`. The number of
 cases is counted before any is built (at most 10,000; range ends and steps finite), and values
-quoted in messages are shortened. Every expanded case is checked with the case schema and resolved (vehicle, initial
-altitude) before anything runs; a bad sweep file raises :class:`ssto_cli.io.cases.CaseError`
-naming the file and the field, and nothing is written.
+quoted in messages are shortened. Every expanded case is checked with the case schema and
+resolved (vehicle, initial altitude) before anything runs; a bad sweep file raises
+:class:`ssto_cli.io.cases.CaseError` naming the file and the field, and nothing is written.
 
 Each case is written as a resolved case file ``cases/<id>.yaml`` into the sweep directory
 (the vehicle file as an absolute path) and run as ``python -m ssto_cli <command> <case>
