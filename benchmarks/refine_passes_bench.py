@@ -2,6 +2,7 @@
 
 Usage: python benchmarks/refine_passes_bench.py [--case configs/paper-qaQ.yaml]
                                                 [--carry 10 none] [--start-cache FILE]
+                                                [--derivatives compiled vm exact]
 
 Solves the case's first terminal-climb start (climb 1 deg, the best of the four on
 `paper-qaQ`) on the first mesh once, then, for each --carry value, the refinement from it as
@@ -11,7 +12,13 @@ start on its mesh): ``carry_multipliers`` = the value (a multiple of the mesh to
 CPU seconds so far) and for each run the passes, final nodes, iterations, CPU time of the
 refinement, objective, final time and fuel to M 21. With --start-cache the start's NLP point
 and multipliers are kept in FILE (.npz) and read back by later runs (IPOPT then accepts
-them in 0 iterations). The load average is printed before and after.
+them in 0 iterations). With --derivatives, each carry value is run once per kind of
+derivatives: ``compiled`` (the default of ``ssto optimize``: the Hessian and Jacobian assembled
+from per-point ones compiled to machine code in the cache's directory of compiled
+functions), ``vm`` (assembled, the per-point functions in CasADi's virtual machine) and
+``exact`` (CasADi's own, the default here); each IPOPT solve then also prints its CPU seconds
+and IPOPT's ``t_proc`` of the Hessian, the Jacobian and the constraints. The start is solved
+with the first kind. The load average is printed before and after.
 """
 
 import argparse
@@ -25,8 +32,9 @@ from ssto_cli import ocp
 from ssto_cli.io.cases import load_case
 from ssto_cli.model.atmosphere import standard_atmosphere
 from ssto_cli.model.dynamics import AscentModel
+from ssto_cli.ocp import refine
 from ssto_cli.optimal import ascent
-from ssto_cli.optimal.optimize import initial_meshes, verification_tolerances
+from ssto_cli.optimal.optimize import initial_meshes, solver_options, verification_tolerances
 from ssto_cli.results.figures import trajectory_key_figures
 from ssto_cli.results.quantities import series
 
@@ -43,6 +51,8 @@ def main() -> None:
     ap.add_argument("--case", type=Path, default=ROOT / "configs" / "paper-qaQ.yaml")
     ap.add_argument("--carry", nargs="+", default=["10", "none"])
     ap.add_argument("--start-cache", type=Path, default=None)
+    ap.add_argument("--derivatives", nargs="+", default=["exact"],
+                    choices=["compiled", "vm", "exact"])
     args = ap.parse_args()
     print(_load(), flush=True)
     case = load_case(args.case).case
@@ -50,7 +60,12 @@ def main() -> None:
     model = AscentModel(case.vehicle, standard_atmosphere())
     asc = ascent.build_ascent(case, model)
     meshes = initial_meshes(case, len(asc.problem.phases))
-    options = ocp.SolverOptions(max_iterations=case.numerics.max_iterations)
+    kinds = {
+        "exact": ocp.SolverOptions(max_iterations=case.numerics.max_iterations),
+        "vm": ocp.SolverOptions(max_iterations=case.numerics.max_iterations, hessian="assembled"),
+        "compiled": solver_options(case),
+    }
+    options = kinds[args.derivatives[0]]
     tr = ocp.TRANSCRIPTIONS[case.numerics.transcription]()
     if args.start_cache is not None and args.start_cache.exists():
         d = np.load(args.start_cache)
@@ -64,7 +79,22 @@ def main() -> None:
             np.savez(args.start_cache, z=start.z, lam_g=start.lam_g, lam_x=start.lam_x)
     print(f"start: {start.iterations} IPOPT iterations, objective {start.objective:.4f}",
           flush=True)
-    for carry in args.carry:
+    real_solve_nlp = refine.solve_nlp
+
+    def timed_solve_nlp(tp, z0, opts, *rest):
+        c = time.process_time()
+        sol = real_solve_nlp(tp, z0, opts, *rest)
+        st = sol.stats
+        print(f"    IPOPT {sol.iterations} iterations, {time.process_time() - c:.2f} s CPU; "
+              f"t_proc Hessian {st.get('t_proc_nlp_hess_l', 0.0):.3f} s, Jacobian "
+              f"{st.get('t_proc_nlp_jac_g', 0.0):.3f} s, constraints "
+              f"{st.get('t_proc_nlp_g', 0.0):.3f} s", flush=True)
+        return sol
+
+    refine.solve_nlp = timed_solve_nlp
+    for kind, carry in [(k, c) for k in args.derivatives for c in args.carry]:
+        options = kinds[kind]
+        print(f"derivatives {kind}, carry {carry}:", flush=True)
         c0 = time.process_time()
 
         def progress(h: dict, c0: float = c0) -> None:
@@ -83,7 +113,8 @@ def main() -> None:
         kf = dict(trajectory_key_figures(series(ascent.trajectory_arrays(asc, sol)),
                                          case.target.final_mach))
         fuel = getattr(kf["fuel_to_mach21_kg"], "value", kf["fuel_to_mach21_kg"])
-        print(f"carry {carry}: {len(sol.history)} passes, {sum(len(m) for m in sol.meshes)} "
+        nodes = sum(len(m) for m in sol.meshes)
+        print(f"derivatives {kind}, carry {carry}: {len(sol.history)} passes, {nodes} "
               f"nodes, {sol.iterations} iterations, {cpu:.1f} s CPU, objective "
               f"{sol.objective:.4f}, t_f {sol.final_time:.2f} s, fuel to M 21 {fuel:.4f} kg, "
               f"success {sol.success}", flush=True)

@@ -59,6 +59,8 @@ Compiler = Callable[[ca.Function], ca.Function]
 
 _POINT_FUNCTIONS: dict[tuple[int, int], tuple[Any, ...]] = {}
 """Per-point functions by (point function, compiler): a phase's are the same on every mesh."""
+_KEPT = 32
+"""Most entries of :data:`_POINT_FUNCTIONS`."""
 
 
 def point_functions(fn: ca.Function, compiler: Compiler | None = None
@@ -84,6 +86,8 @@ def point_functions(fn: ca.Function, compiler: Compiler | None = None
     hessian = ca.Function(f"{fn.name()}_ph", [y, w], [ca.densify(hess)])
     if compiler is not None:
         jacobian, hessian = compiler(jacobian), compiler(hessian)
+    if len(_POINT_FUNCTIONS) >= _KEPT:  # a sweep's cases: the oldest phases' go first
+        del _POINT_FUNCTIONS[next(iter(_POINT_FUNCTIONS))]
     _POINT_FUNCTIONS[key] = (fn, compiler, jacobian, hessian)
     return jacobian, hessian
 
