@@ -8,6 +8,9 @@ two trees, --repeat times, the whole process is timed (interpreter start, import
 the result file):
 
 * ``optimize``: ``ssto optimize configs/paper-qaQ.yaml``, cold (automatic starts);
+* ``optimize-warm``: the same warm-started on this tree's converged result of the case
+  (``--warm-start``, computed once untimed: no IPOPT iteration is left to do), with a cache
+  directory that holds the fitted splines and the compiled code (as ``reduce0``);
 * ``reduce0`` and ``reduce1``: ``ssto reduce configs/paper-qaQ.yaml --order 0|1``, with a
   cache directory that holds the compiled slow control (its ``native`` subdirectory, built
   by an untimed run first) and nothing else, as on any machine after the first run;
@@ -38,6 +41,7 @@ NEW = Path(__file__).resolve().parents[1]
 
 COMMANDS = {
     "optimize": ["optimize", "configs/paper-qaQ.yaml"],
+    "optimize-warm": ["optimize", "configs/paper-qaQ.yaml", "--warm-start"],
     "reduce0": ["reduce", "configs/paper-qaQ.yaml", "--order", "0"],
     "reduce1": ["reduce", "configs/paper-qaQ.yaml", "--order", "1"],
     "reduce1-off": ["reduce", "configs/paper-qaQ.yaml", "--order", "1"],
@@ -45,8 +49,9 @@ COMMANDS = {
     "guide-off": ["guide", "configs/paper-tracker.yaml"],
     "guide-cached": ["guide", "configs/paper-tracker.yaml"],
 }
-NATIVE_ONLY = ("reduce0", "reduce1", "guide")
-"""The commands run with a cache directory that holds only the compiled slow control."""
+NATIVE_ONLY = ("reduce0", "reduce1", "guide", "optimize-warm")
+"""The commands run with a cache directory that holds only the compiled slow control and the
+fitted splines (no slow trajectory)."""
 
 
 def _load() -> str:
@@ -68,6 +73,9 @@ def _keep_native_only(cache: Path) -> None:
 
 
 def run(tree: Path, name: str, out: Path, cache: Path) -> tuple[float, float]:
+    args = COMMANDS[name]
+    if name == "optimize-warm":
+        args = [*args, str(cache.with_name("converged.h5"))]
     env = {"SSTO_CACHE_DIR": "off"}
     if name == "guide-cached":
         env = {"SSTO_CACHE_DIR": str(cache)}
@@ -76,7 +84,7 @@ def run(tree: Path, name: str, out: Path, cache: Path) -> tuple[float, float]:
         _keep_native_only(native)
         env = {"SSTO_CACHE_DIR": str(native)}
     t0 = time.perf_counter()
-    _ssto(tree, [*COMMANDS[name], "--out", str(out), "-q"], env)
+    _ssto(tree, [*args, "--out", str(out), "-q"], env)
     wall = time.perf_counter() - t0
     shown = _ssto(tree, ["show", str(out), "--json"], env).stdout
     out.unlink(missing_ok=True)
@@ -99,6 +107,9 @@ def main() -> None:
             run(NEW, "guide-cached", Path(tmp) / "fill.h5", cache)
         if set(NATIVE_ONLY) & set(args.only):  # compile the slow control once, untimed
             run(NEW, "reduce0", Path(tmp) / "fill0.h5", cache)
+        if "optimize-warm" in args.only:  # the converged result to start from, untimed
+            _ssto(NEW, [*COMMANDS["optimize"], "--out", str(Path(tmp) / "converged.h5"), "-q"],
+                  {"SSTO_CACHE_DIR": str(cache.with_name(cache.name + "-native"))})
         for name in args.only:
             for i in range(args.repeat):
                 for tree_name, tree in trees.items():
