@@ -41,8 +41,8 @@ VERSIONS: dict[str, tuple[str | None, dict[str, tuple[str, ...]]]] = {
         "ssto_cli/batch/sweep.py": (
             "_RESERVED_OPTIONS", "_MAX_CASES", "_NUMBER", "_get", "_set", "_snake",
             "CommandOptionsError", "OptionsChecker", "_in_unit_of", "_End", "SweepRange",
-            "_case_field", "_not_swept", "_CaseField", "_Values", "SweepFile", "load_sweep",
-            "_expand"),
+            "_case_field", "_not_swept", "_CaseField", "_Values", "_Word", "SweepFile",
+            "load_sweep"),
         "ssto_cli/cli.py": ("_check_command_options",)}),
 }
 """Each version: its git revision (None: the working tree) and the definitions counted."""

@@ -172,6 +172,14 @@ def test_sweep_file_problems_name_the_field_and_quote_what_is_written(tmp_path):
     path = sweep_file(tmp_path, "command: reduce\nparameters: {}\n")
     with pytest.raises(CaseError, match="parameters: the mapping is empty"):
         load_sweep(path)
+    # an option that is no word nor number: one problem, at the item
+    path = sweep_file(tmp_path, "command: reduce\noptions: [[1]]\nparameters:\n"
+                      "  target.final_mach: [21]\n")
+    with pytest.raises(CaseError) as info:
+        load_sweep(path)
+    assert info.value.problems == [("options[0]", "expected text; got [1]")]
+    path.write_text(path.read_text().replace("[[1]]", "['--steps', 40]"))
+    assert load_sweep(path).options == ("--steps", "40")
     # the options and the ties are reported together
     path = sweep_file(tmp_path, "command: reduce\noptions: ['--plot', 'x']\nparameters:\n"
                       "  target.final_mach: [21]\ntie:\n  initial.mach: guidance.nothing\n"

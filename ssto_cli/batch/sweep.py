@@ -73,11 +73,11 @@ import yaml
 from pydantic import (
     AfterValidator,
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Discriminator,
     Field,
     StrictBool,
-    StrictFloat,
     StrictInt,
     StrictStr,
     Tag,
@@ -366,6 +366,12 @@ _Values = Annotated[
 """A swept field's values: a list, or a range expanded to its list."""
 
 
+_Word = Annotated[StrictStr, BeforeValidator(
+    lambda o: str(o) if isinstance(o, int | float) and not isinstance(o, bool) else o),
+    WithJsonSchema({"type": ["string", "number"]})]
+"""An option word of the command line; a number is taken as its text."""
+
+
 class SweepFile(BaseModel):
     """A sweep file (YAML): a base case, the command to run and the swept fields.
 
@@ -379,7 +385,7 @@ class SweepFile(BaseModel):
     description: str = ""
     base: str = Field(min_length=1, description="the base case file, relative to the sweep file")
     command: Literal["optimize", "reduce", "guide"]
-    options: list[StrictStr | StrictInt | StrictFloat] = []
+    options: list[_Word] = []
     combine: Literal["product", "zip"] = "product"
     parameters: dict[_CaseField, _Values] = Field(min_length=1)
     tie: dict[Annotated[_CaseField, AfterValidator(_not_swept)], _CaseField] = {}
@@ -397,13 +403,9 @@ class SweepFile(BaseModel):
             raise ValueError(f"{math.prod(lengths)} cases; expected at most {_MAX_CASES}")
         return parameters
 
-    def values(self) -> dict[str, list[Any]]:
-        """Each swept field's values (a range's expanded by now)."""
-        return dict(self.parameters)  # type: ignore[arg-type]
-
     def grid(self) -> list[tuple[int, ...]]:
         """Each case's index into every parameter's values (snake order for a product)."""
-        lengths = [len(v) for v in self.values().values()]
+        lengths = [len(v) for v in self.parameters.values()]  # type: ignore[arg-type]
         if self.combine == "zip":
             return [(i,) * len(lengths) for i in range(lengths[0])]
         return _snake(lengths)
@@ -411,12 +413,12 @@ class SweepFile(BaseModel):
     def problems(self, base: dict[str, Any], check_options: OptionsChecker | None
                  ) -> list[tuple[str, str]]:
         """``(field, message)`` of what needs the base case or the command's parser to check."""
-        options = [str(o) for o in self.options]
         problems = [("options", f"{o} is set by the sweep itself; expected only the command's "
-                     "other options") for o in options if o.split("=", 1)[0] in _RESERVED_OPTIONS]
+                     "other options") for o in self.options if o.split("=", 1)[0] in
+                    _RESERVED_OPTIONS]
         try:
             if check_options is not None and not problems:
-                check_options(self.command, options)
+                check_options(self.command, list(self.options))
         except CommandOptionsError as exc:
             problems.append((exc.field, str(exc)))
         for target, source in self.tie.items():  # (a tie of a swept field: _not_swept)
@@ -457,15 +459,8 @@ def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) ->
     if problems := spec.problems(base_data, check_options):
         raise CaseError(path, problems)
     name = spec.name or path.stem
-    return Sweep(path, name, base, spec.command, tuple(map(str, spec.options)), spec.combine,
-                 spec.values(), dict(spec.tie), spec.continuation,
-                 _expand(spec, path, name, base, base_data))
-
-
-def _expand(spec: SweepFile, path: Path, name: str, base: Path, base_data: dict[str, Any]
-            ) -> list[SweepCase]:
-    """The cases of a checked sweep file, each checked with the case schema and resolved."""
-    options, parameters = list(map(str, spec.options)), spec.values()
+    # the ranges are lists by now (_Values)
+    parameters: dict[str, list[Any]] = dict(spec.parameters)  # type: ignore[arg-type]
     cases: list[SweepCase] = []
     seen: dict[str, int] = {}
     taken: set[str] = set()
@@ -489,7 +484,8 @@ def _expand(spec: SweepFile, path: Path, name: str, base: Path, base_data: dict[
         dumped = config.model_dump(mode="json", exclude_defaults=True,
                                    exclude={"name", "description"})
         dumped["vehicle"] = vehicle_digest(config.vehicle, path)
-        digest = canonical_digest({"command": spec.command, "options": options, "case": dumped})
+        digest = canonical_digest({"command": spec.command, "options": spec.options,
+                                   "case": dumped})
         if (first := seen.setdefault(digest, index)) != index:
             raise CaseError(path, [("parameters", f"cases {first + 1} and {index + 1} are the "
                                     f"same case ({label}); expected distinct values")])
@@ -498,7 +494,8 @@ def _expand(spec: SweepFile, path: Path, name: str, base: Path, base_data: dict[
         data["name"] = _file_name(f"{name}-{title}", f"{name}-{index + 1}", taken)
         data["description"] = f"{name} sweep, case {index + 1}: {title}"
         cases.append(SweepCase(index, tuple(idx), chosen, data, digest, case_digest(config, path)))
-    return cases
+    return Sweep(path, name, base, spec.command, tuple(spec.options), spec.combine, parameters,
+                 dict(spec.tie), spec.continuation, cases)
 
 
 # --- running one case -----------------------------------------------------------------------
