@@ -37,7 +37,8 @@ def _load() -> str:
 def _timed(owner: object, name: str, label: str, parts: dict[str, float],
            count: tuple[dict[str, int], int] | None = None) -> None:
     """Replace ``owner.name`` by a wrapper that adds its time to ``parts[label]`` (and, with
-    ``count = (points, i)``, the size of its argument ``i`` to ``points[label]``)."""
+    ``count = (points, i)``, the size of its argument ``i`` to ``points[label]``, or the
+    argument itself when it is an int: the number of points)."""
     fn = getattr(owner, name)
 
     def wrapper(*args: object, **kw: object) -> object:
@@ -49,7 +50,9 @@ def _timed(owner: object, name: str, label: str, parts: dict[str, float],
             if count is not None:
                 import numpy as np
 
-                count[0][label] = count[0].get(label, 0) + int(np.size(args[count[1]]))
+                value = args[count[1]]
+                size = value if isinstance(value, int) else int(np.size(value))
+                count[0][label] = count[0].get(label, 0) + size
     setattr(owner, name, wrapper)
 
 
@@ -74,12 +77,14 @@ def objective(repeat: int) -> None:
         return
     n = 496
     rng = np.random.default_rng(0)
-    # (M, q, V, the decks' raw C_T and Isp or T_max_ab and Isp_ab, rho, a, L_o, m, throttles)
+    # (M, q, V, rho, a, L_o, m, the decks' raw C_T and Isp or T_max_ab and Isp_ab,
+    # throttles, load limits: slow._INPUTS)
     decks = ([rng.uniform(0.2, 1.5, n), rng.uniform(1000, 3000, n)] if slow._raw_decks(model)
              is not None else [rng.uniform(1e5, 8e5, n), rng.uniform(1000, 3000, n)])
     args = [rng.uniform(3, 20, n), rng.uniform(2e4, 9e4, n), rng.uniform(900, 6000, n),
-            *decks, rng.uniform(1e-3, 5e-2, n), rng.uniform(290, 310, n),
-            rng.uniform(5e5, 1.2e6, n), np.full(n, 1.2e5), np.ones(n), np.zeros(n)]
+            rng.uniform(1e-3, 5e-2, n), rng.uniform(290, 310, n), rng.uniform(5e5, 1.2e6, n),
+            np.full(n, 1.2e5), *decks, np.ones(n), np.zeros(n), np.ones(n), np.ones(n),
+            np.ones(n), np.full(n, 3.0)]
     fns = {"virtual machine": Compiled(vm.map(n)), "machine code": Compiled(c.map(n))}
     per: dict[str, list[float]] = {k: [] for k in fns}
     for _ in range(repeat):
@@ -159,7 +164,7 @@ def search(repeat: int) -> None:
         _timed(slow, "_deck_values", "engine decks", parts, (points, 2))
     else:  # the raw spline values (their arithmetic is in the compiled objective)
         _timed(type(engine), "raw_deck_values", "engine decks", parts, (points, 1))
-    _timed(Vectorized, "__call__", "compiled objective", parts, (points, 1))
+    _timed(Vectorized, "evaluate", "compiled objective", parts, (points, 1))
     _timed(AscentModel, "flight_condition", "flight conditions", parts, (points, 1))
     rounds: dict[str, list[float]] = {}
     calls = 5 * at.size

@@ -211,6 +211,26 @@ class Vectorized:
                 f"{self.function.name()}_{n}", "serial", n, list(self.shared), []))
         return fn
 
+    def inputs(self, n: int) -> np.ndarray:
+        """The input array of the map of ``n`` points, to fill before :meth:`evaluate`.
+
+        An array (inputs, n), a view of the map's own buffers: row i is input i at the
+        points. Only for a function whose every input is a scalar and none ``shared``.
+        """
+        if self.shared:
+            raise ValueError("inputs(): not with shared inputs")
+        return self._mapped(n)._all_in.reshape((self.function.n_in(), n))
+
+    def evaluate(self, n: int) -> np.ndarray:
+        """Evaluate the map of ``n`` points at its :meth:`inputs`: the outputs (rows, n).
+
+        The same values as :meth:`__call__` at those inputs, without its per-input copies: a
+        fresh array, the outputs' elements as rows, the points as columns.
+        """
+        fn = self._mapped(n)
+        fn._trigger()
+        return fn._all_out.reshape((n, -1)).T.copy()
+
     def __call__(self, *args: float | np.ndarray) -> np.ndarray:
         """Outputs at the broadcast points: an array (rows of the outputs, *points' shape)."""
         first = args[0]

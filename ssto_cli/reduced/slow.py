@@ -79,8 +79,13 @@ class SlowControl:
 
 
 _OUTPUTS = ("objective", "alpha", "axial_load", "normal_load", "reach", "lift", "drag",
-            "thrust", "mass_flow", "isp_ab")
+            "thrust", "mass_flow", "isp_ab", "feasible")
 """Rows of the compiled Eq. (21) evaluation, in order."""
+
+_INPUTS = ("M", "q", "V", "rho", "a", "L_o", "m", "D_1", "D_2", "eta_ab", "eta_r",
+           "axial_on", "axial_max", "normal_on", "normal_max")
+"""Inputs of the compiled Eq. (21) evaluation, in order: the first seven are the air's
+(:attr:`_Air.table`), then the decks' two values, the throttles and the load limits."""
 
 
 def _raw_decks(model: AscentModel) -> Any:
@@ -102,21 +107,25 @@ _COMPILED: dict[int, tuple[AscentModel, Vectorized]] = {}
 def _compiled_objective(model: AscentModel) -> Vectorized:
     """Eq. (21) at level flight from a flight condition and the engine's deck values.
 
-    Inputs (M, q, V, D_1, D_2, rho, a, L_o, m, eta_ab, eta_r), one value each per point;
+    Inputs :data:`_INPUTS` (M, q, V, rho, a, L_o, m, D_1, D_2, eta_ab, eta_r and the load
+    limits: 1 or 0 for a limit enabled or not, and its value), one value each per point;
     rows :data:`_OUTPUTS`. With :func:`_raw_decks` D_1 and D_2 are the engine decks' raw C_T
     and Isp spline values, turned into T_max_ab and Isp_ab by the engine's own
     ``deck_from_raw`` (on rho and a); otherwise they are T_max_ab and Isp_ab themselves (rho
     and a unused). The model's own expressions (Eq. 2 thrust and flow, the level-flight
     solve, the aerodynamic forces, Eq. 6 loads), compiled once per model: the numpy part of a
-    grid is the spline look-ups (atmosphere, engine deck), one call each for the grid.
+    grid is the spline look-ups (atmosphere, engine deck), one call each for the grid. The
+    last row, ``feasible``, is 1 where level flight is reached, J is finite, the propellant
+    flow positive and the enabled load limits hold (the q and heating limits are the
+    air's, :class:`_Air`), else 0.
     """
     key = id(model)
     hit = _COMPILED.get(key)
     if hit is not None and hit[0] is model:
         return hit[1]
-    names = ("M", "q", "V", "D_1", "D_2", "rho", "a", "L_o", "m", "eta_ab", "eta_r")
-    symbols = [ca.SX.sym(n) for n in names]
-    mach, q, v, d_1, d_2, rho, a, need, mass, eta_ab, eta_r = symbols
+    symbols = [ca.SX.sym(n) for n in _INPUTS]
+    (mach, q, v, rho, a, need, mass, d_1, d_2, eta_ab, eta_r,
+     axial_on, axial_max, normal_on, normal_max) = symbols
     engine = _raw_decks(model)
     t_max, isp = (d_1, d_2) if engine is None else engine.deck_from_raw(d_1, d_2, mach, rho, a)
     rocket = model.vehicle.rocket
@@ -131,7 +140,13 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     j = v * (thrust * ca.cos(alpha) - drag) / (mass * mdot)
     axial, normal = model.load_factors(thrust, lift, drag, alpha, mass)
     reach = ca.fabs(lift + thrust * ca.sin(alpha) - need) <= 1e-3 * ca.fabs(need) + 1.0
-    out = ca.vertcat(j, alpha, axial, normal, reach, lift, drag, thrust, mdot, isp)
+    # numpy's isfinite(J): |J| < inf is false for inf and NaN alike
+    feasible = ca.logic_and(ca.logic_and(reach, ca.fabs(j) < ca.inf), mdot > 0)
+    feasible = ca.logic_and(feasible, ca.logic_or(ca.logic_not(axial_on),
+                                                  ca.fabs(axial) <= axial_max))
+    feasible = ca.logic_and(feasible, ca.logic_or(ca.logic_not(normal_on),
+                                                  ca.fabs(normal) <= normal_max))
+    out = ca.vertcat(j, alpha, axial, normal, reach, lift, drag, thrust, mdot, isp, feasible)
     from ssto_cli.reduced.cache import native_directory  # (cache imports this module)
 
     fn = Vectorized.from_expressions("slow_objective", symbols, [out],
@@ -142,7 +157,7 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     return fn
 
 
-def _deck_values(model: AscentModel, fc: FlightCondition, at: np.ndarray
+def _deck_values(model: AscentModel, fc: FlightCondition, at: np.ndarray | slice
                  ) -> tuple[np.ndarray, np.ndarray]:
     """T_max_ab and Isp_ab of every engine mode at the points ``at``: arrays (modes, points).
 
@@ -162,30 +177,83 @@ def _deck_values(model: AscentModel, fc: FlightCondition, at: np.ndarray
     return deck_values(mach, h, *air)
 
 
+class _Grid:
+    """Altitudes ``h`` with what does not depend on the slow state.
+
+    r = R_E + h, mu/r, mu/r^2, and the atmosphere there (the flight condition's altitude
+    r - R_E, density and speed of sound, as :meth:`AscentModel.flight_condition` looks them
+    up).
+    """
+
+    def __init__(self, model: AscentModel, h: np.ndarray) -> None:
+        self.h = h
+        self.r = r = model.earth_radius + h
+        self.mu_r = model.mu / r
+        self.mu_r2 = model.mu / r**2
+        fc = model.flight_condition(np.ones_like(r), r)
+        self.altitude, self.density, self.speed_of_sound = (fc.altitude, fc.density,
+                                                            fc.speed_of_sound)
+        for kept in (h, self.r, self.mu_r, self.mu_r2, *fc[:3]):
+            kept.setflags(write=False)  # shared by the searches that use the grid
+
+
+_GRIDS: dict[tuple[int, tuple[tuple[float, float, int], ...]], tuple[AscentModel, _Grid]] = {}
+
+
+def _coarse_grid(model: AscentModel, grids: tuple[tuple[float, float, int], ...]) -> _Grid:
+    """The coarse grids ``(lowest, highest, samples)`` end to end, kept per model.
+
+    Each is ``numpy.linspace(lowest, highest, samples)``. The slow states of a march share
+    their altitude range, so their grids' atmosphere is looked up once.
+    """
+    key = (id(model), grids)
+    hit = _GRIDS.get(key)
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    h = np.concatenate([np.linspace(lo, hi, n) for lo, hi, n in grids])
+    if len(_GRIDS) >= 64:
+        _GRIDS.clear()
+    grid = _GRIDS[key] = (model, _Grid(model, h))
+    return grid[1]
+
+
 class _Air:
     """The slow states' flight at altitudes ``h``: what does not depend on the throttles.
 
     The speed V(E, r), the lift of level flight (Eq. 10b), the flight condition and the
     heating (numpy splines, one call for all points), and the engine's deck values of every
     mode (one evaluation; the raw spline values with :func:`_raw_decks`, T_max_ab and Isp_ab
-    otherwise, rows (2 x modes, columns)) at the points where the dynamic-pressure and
-    heating limits hold
-    (both known from the atmosphere alone: elsewhere a point is infeasible whatever the
-    engine does), or at every point with ``every_point``. The settings of one slow state
-    share it (:class:`_Points` takes rows of it).
+    otherwise; rows 2 x modes, a column a point, zero where not evaluated) at the points
+    where the dynamic-pressure and heating limits hold (both known from the atmosphere
+    alone: elsewhere a point is infeasible whatever the engine does), or at every point with
+    ``every_point``. :attr:`columns` are the first seven inputs of the compiled Eq. (21)
+    (:data:`_INPUTS`) at every point. The settings of one slow state share it
+    (:class:`_Points` takes columns of it). ``grid`` is the altitudes' :class:`_Grid` when
+    it is kept (the coarse grids), else it is made here.
     """
 
     def __init__(self, model: AscentModel, constraints: Constraints, energy: np.ndarray,
-                 mass: np.ndarray, h: np.ndarray, every_point: bool = False) -> None:
-        r = model.earth_radius + h
-        v2 = 2.0 * (energy + model.mu / r)
+                 mass: np.ndarray, h: np.ndarray, every_point: bool = False,
+                 grid: _Grid | None = None) -> None:
+        if grid is None:
+            r = model.earth_radius + h
+            mu_r, mu_r2 = model.mu / r, model.mu / r**2
+        else:
+            r, mu_r, mu_r2 = grid.r, grid.mu_r, grid.mu_r2
+        v2 = 2.0 * (energy + mu_r)
         real = v2 > 0
-        self.h, self.mass = h, mass
+        self.h = h
         self.v = v = np.sqrt(np.where(real, v2, 1.0))
         # Eq. (10b) on that speed (model.level_flight_lift's arithmetic), 0 where unreal
-        self.need = np.where(real, mass * (model.mu / r**2 - v**2 / r), 0.0)
-        self.fc = fc = model.flight_condition(v, r)
+        need = np.where(real, mass * (mu_r2 - v**2 / r), 0.0)
+        if grid is None:
+            self.fc = fc = model.flight_condition(v, r)
+        else:  # model.flight_condition's Mach number and dynamic pressure, on the grid's air
+            rho, a = grid.density, grid.speed_of_sound
+            self.fc = fc = FlightCondition(grid.altitude, rho, a, v / a, 0.5 * rho * v**2)
         self.heating = model.heating_from_density(fc.density, v)
+        self.columns = (fc.mach, fc.dynamic_pressure, v, fc.density, fc.speed_of_sound, need,
+                        mass)
         c = constraints
         ok = real
         if c.dynamic_pressure.enabled:
@@ -193,68 +261,75 @@ class _Air:
         if c.heating.enabled:
             ok = ok & (self.heating <= c.heating.limit)
         self.ok = ok
-        sel = np.arange(h.size) if every_point else np.flatnonzero(ok)
-        self.evaluated = np.zeros(h.size, bool)
-        self.evaluated[sel] = True
-        self.column = np.zeros(h.size, int)  # a point's column of the deck values
-        self.column[sel] = np.arange(sel.size)
+        self.every_point = every_point
         self.modes = len(model.vehicle.engine.modes)
-        self.decks = np.zeros((0, 0))
+        engine = _raw_decks(model)
+        if every_point or ok.all():
+            self.decks = (np.concatenate(_deck_values(model, fc, slice(None))) if engine is None
+                          else engine.raw_deck_values(fc.mach, fc.altitude))
+            return
+        self.decks = np.zeros((2 * self.modes, h.size))
+        sel = ok.nonzero()[0]
         if sel.size:
-            engine = _raw_decks(model)
-            self.decks = (np.concatenate(_deck_values(model, fc, sel)) if engine is None
-                          else engine.raw_deck_values(fc.mach[sel], fc.altitude[sel]))
+            self.decks[:, sel] = (np.concatenate(_deck_values(model, fc, sel)) if engine is None
+                                  else engine.raw_deck_values(fc.mach[sel], fc.altitude[sel]))
 
 
 class _Points:
     """Points with a throttle setting each: Eq. (21) and its feasibility there.
 
-    The points are rows ``row`` of an :class:`_Air` (all of them when ``row`` is None).
+    The points are columns ``row`` of an :class:`_Air` (all of them when ``row`` is None).
 
     The compiled :func:`_compiled_objective` is called once for all the points where the air
-    was evaluated, whatever searches and settings they belong to. The values at the points
-    evaluated do not depend on which others are.
+    was evaluated, whatever searches and settings they belong to; its inputs written into
+    its buffers (:meth:`Vectorized.inputs`). The values at the points evaluated do not
+    depend on which others are.
     """
 
     PAD = 16
     """The compiled call takes a multiple of PAD points (one CasADi map per size)."""
 
     def __init__(self, model: AscentModel, constraints: Constraints, air: _Air,
-                 row: np.ndarray | None, eta_ab: np.ndarray, eta_r: np.ndarray,
-                 mode: np.ndarray) -> None:
+                 row: np.ndarray | None, owner: np.ndarray, eta_ab: np.ndarray,
+                 eta_r: np.ndarray, mode: np.ndarray) -> None:
         n = air.h.size if row is None else row.size
         self.air, self.row = air, row
-
-        def of(values: np.ndarray) -> np.ndarray:
-            return values if row is None else values[row]
-
-        table = np.zeros((len(_OUTPUTS), n))
-        cols = dict(zip(_OUTPUTS, table, strict=True))
-        evaluated = of(air.evaluated)
-        sel = np.flatnonzero(evaluated)
+        air_ok = air.ok if row is None else air.ok[row]
+        every = air.every_point or bool(air_ok.all())
+        sel = np.arange(n) if every else air_ok.nonzero()[0]  # the points evaluated
         if sel.size:
-            at = np.empty(-(-sel.size // self.PAD) * self.PAD, int)  # rows of the air
-            at[:sel.size] = sel if row is None else row[sel]
-            at[sel.size:] = at[0]  # padding, discarded (the points are independent)
-            pick = np.empty(at.size, int)
+            size = -(-sel.size // self.PAD) * self.PAD
+            pick = np.empty(size, int)  # the points evaluated, then padding (discarded)
             pick[:sel.size] = sel
             pick[sel.size:] = sel[0]
-            column = air.column[at]
-            m = mode[pick]
-            fc = air.fc
-            rows = _compiled_objective(model)(
-                fc.mach[at], fc.dynamic_pressure[at], air.v[at], air.decks[m, column],
-                air.decks[air.modes + m, column], fc.density[at], fc.speed_of_sound[at],
-                air.need[at], air.mass[at], eta_ab[pick], eta_r[pick])
-            table[:, sel] = rows[:, :sel.size]
-        c = constraints
-        ok = of(air.ok) & evaluated & (cols["reach"] > 0.5) & np.isfinite(
-            cols["objective"]) & (cols["mass_flow"] > 0)
-        if c.axial_load.enabled:
-            ok &= np.abs(cols["axial_load"]) <= c.axial_load.limit
-        if c.normal_load.enabled:
-            ok &= np.abs(cols["normal_load"]) <= c.normal_load.limit
-        self.cols, self.ok = cols, ok
+            at = pick if row is None else row[pick]  # their columns of the air
+            fn = _compiled_objective(model)
+            x = fn.inputs(size)
+            for i, column in enumerate(air.columns):
+                x[i] = column[at]
+            o = owner[pick]
+            m = mode[o]
+            x[7] = air.decks[m, at]
+            x[8] = air.decks[air.modes + m, at]
+            x[9] = eta_ab[o]
+            x[10] = eta_r[o]
+            c = constraints
+            x[11] = float(c.axial_load.enabled)
+            x[12] = c.axial_load.limit
+            x[13] = float(c.normal_load.enabled)
+            x[14] = c.normal_load.limit
+            values = fn.evaluate(size)
+            if every:
+                table = values[:, :n]
+            else:
+                table = np.zeros((len(_OUTPUTS), n))
+                table[:, sel] = values[:, :sel.size]
+        else:
+            table = np.zeros((len(_OUTPUTS), n))
+        self.cols = dict(zip(_OUTPUTS, table, strict=True))
+        self.ok = self.cols["feasible"] > 0.5
+        if air.every_point:
+            self.ok &= air_ok
 
     def flight_at(self, i: int) -> dict[str, float]:
         """The flight at point ``i`` (:attr:`SlowControl.flight`, with the altitude).
@@ -263,7 +338,7 @@ class _Points:
         """
         air = self.air
         j = i if self.row is None else int(self.row[i])
-        flight = {key: float(v[i]) for key, v in self.cols.items()}
+        flight = {key: float(v[i]) for key, v in self.cols.items() if key != "feasible"}
         flight.update(altitude=float(air.h[j]), speed=float(air.v[j]),
                       mach=float(air.fc.mach[j]),
                       dynamic_pressure=float(air.fc.dynamic_pressure[j]),
@@ -293,8 +368,8 @@ def objective_grid(
     h = np.asarray(h, float)
     full = np.ones_like(h)
     air = _Air(model, constraints, energy * full, mass * full, h, every_point=True)
-    p = _Points(model, constraints, air, None, eta_ab * full, eta_r * full,
-                np.full(h.shape, int(mode)))
+    p = _Points(model, constraints, air, None, np.zeros(h.shape, int), np.array([eta_ab]),
+                np.array([eta_r]), np.array([int(mode)]))
     return p.cols["objective"], p.cols["alpha"], p.ok
 
 
@@ -365,85 +440,78 @@ def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[
     one per zoom level for all maxima.
     """
     n = len(searches)
-    lo = np.array([s.bounds[0] for s in searches])
-    hi = np.array([s.bounds[1] for s in searches])
-    eta_ab = np.array([s.setting[0] for s in searches])
-    eta_r = np.array([s.setting[1] for s in searches])
-    mode = np.array([s.setting[2] for s in searches])
-    energy = np.array([s.energy for s in searches])
-    mass = np.array([s.mass for s in searches])
+    if n == 0:
+        return []
+    # per search: its bounds, throttles, mode and slow state (columns of one array)
+    par = np.array([(*s.bounds, *s.setting, s.energy, s.mass) for s in searches])
+    lo, hi, eta_ab, eta_r, _, energy, mass = par.T
+    mode = par[:, 4].astype(int)
 
     # the coarse grids end to end; the settings of one slow state share its grid's air
     states: dict[tuple[float, float, tuple[float, float], int], int] = {}
-    for s in searches:
-        states.setdefault((s.energy, s.mass, s.bounds, s.samples), len(states))
+    state = [states.setdefault((s.energy, s.mass, s.bounds, s.samples), len(states))
+             for s in searches]
     keys = list(states)
-    sizes = np.array([k[3] for k in keys])
-    offset = np.concatenate(([0], np.cumsum(sizes)[:-1]))
-    air = _Air(model, constraints, np.repeat([k[0] for k in keys], sizes),
-               np.repeat([k[1] for k in keys], sizes),
-               np.concatenate([np.linspace(k[2][0], k[2][1], k[3]) for k in keys]))
-    state = np.array([states[(s.energy, s.mass, s.bounds, s.samples)] for s in searches])
-    counts = sizes[state]
-    owner_of = np.repeat(np.arange(n), counts)
-    start = np.concatenate(([0], np.cumsum(counts)[:-1]))
-    row = np.arange(counts.sum()) - np.repeat(start - offset[state], counts)
+    sizes = [k[3] for k in keys]
+    grid_of = _coarse_grid(model, tuple((*k[2], k[3]) for k in keys))
+    air = _Air(model, constraints, np.array([k[0] for k in keys]).repeat(sizes),
+               np.array([k[1] for k in keys]).repeat(sizes), grid_of.h, grid=grid_of)
+    # the rows of the searches' grids in the air, each search's first and last
+    offset = np.cumsum([0, *sizes]).tolist()
+    counts = [sizes[i] for i in state]
+    start = np.cumsum([0, *counts]).tolist()
+    every = np.arange(offset[-1])
+    row = np.concatenate([every[offset[i]:offset[i + 1]] for i in state]) if n > 1 else every
     grid = air.h[row]
-    first = np.zeros(grid.size, bool)
-    first[start] = True
-    last = np.zeros(grid.size, bool)
-    last[start + counts - 1] = True
-    coarse = _Points(model, constraints, air, row, eta_ab[owner_of], eta_r[owner_of],
-                     mode[owner_of])
+    owner_of = np.arange(n).repeat(counts)
+    coarse = _Points(model, constraints, air, row, owner_of, eta_ab, eta_r, mode)
     ok = coarse.ok
     jm = np.where(ok, coarse.cols["objective"], -np.inf)
-    # each point against its neighbours (np.roll's values, by slicing: the wrapped ends are
-    # first and last anyway)
-    before, after = np.empty_like(jm), np.empty_like(jm)
-    if jm.size:
-        before[0], before[1:] = jm[-1], jm[:-1]
-        after[-1], after[:-1] = jm[0], jm[1:]
-    left = first | (jm >= before)
-    right = last | (jm >= after)
-    idx = np.flatnonzero(ok & left & right)  # the maxima, in order of search and altitude
+    # each point against its neighbours within its search (the ends are maxima on that side)
+    first, last = np.zeros(jm.size, bool), np.zeros(jm.size, bool)
+    first[start[:-1]] = True
+    last[[k - 1 for k in start[1:]]] = True
+    left, right = first.copy(), last.copy()
+    left[1:] |= jm[1:] >= jm[:-1]
+    right[:-1] |= jm[:-1] >= jm[1:]
+    idx = (ok & left & right).nonzero()[0]  # the maxima, in order of search and altitude
     owner = owner_of[idx]
-    a = grid[np.where(first[idx], idx, idx - 1)]
-    b = grid[np.where(last[idx], idx, idx + 1)]
+    a = grid[idx - 1 + first[idx]]  # the neighbours, or the point itself at an end
+    b = grid[idx + 1 - last[idx]]
     j_best = jm[idx]
     # where each maximum's best point is: the evaluation (0 the coarse grid) and its index
     rounds = [coarse]
     where_round = np.zeros(idx.size, int)
     where_at = idx.copy()
-    zooming = np.ones(owner.size, bool)
+    rows = np.arange(idx.size)  # the maxima still zoomed
     for level in range(2):
-        rows = np.flatnonzero(zooming)
         if rows.size == 0:
             break
         fine = _linspace_rows(a[rows], b[rows], ZOOM_POINTS)
         o = owner[rows]
-        z_owner = np.repeat(o, ZOOM_POINTS)
+        z_owner = o.repeat(ZOOM_POINTS)
         zoom_air = _Air(model, constraints, energy[z_owner], mass[z_owner], fine.ravel())
-        zoom = _Points(model, constraints, zoom_air, None, eta_ab[z_owner], eta_r[z_owner],
-                       mode[z_owner])
+        zoom = _Points(model, constraints, zoom_air, None, z_owner, eta_ab, eta_r, mode)
         rounds.append(zoom)
-        zok = zoom.ok.reshape(fine.shape)
-        found = zok.any(axis=1)
-        jf = np.where(zok, zoom.cols["objective"].reshape(fine.shape), -np.inf)
+        jf = np.where(zoom.ok, zoom.cols["objective"], -np.inf).reshape(fine.shape)
         k = np.argmax(jf, axis=1)
         at = (np.arange(rows.size), k)
-        better = found & (jf[at] >= j_best[rows])
-        j_best[rows[better]] = jf[at][better]
+        jk = jf[at]
+        found = jk > -np.inf  # a feasible J is finite
+        better = jk >= j_best[rows]  # (never where none is found)
+        j_best[rows[better]] = jk[better]
         where_round[rows[better]] = level + 1
-        where_at[rows[better]] = (np.arange(rows.size) * ZOOM_POINTS + k)[better]
+        where_at[rows[better]] = (at[0] * ZOOM_POINTS + k)[better]
         width = (b[rows] - a[rows]) / (ZOOM_POINTS - 1)
-        a[rows] = np.where(found, np.maximum(fine[at] - width, lo[o]), a[rows])
-        b[rows] = np.where(found, np.minimum(fine[at] + width, hi[o]), b[rows])
-        zooming[rows[~found]] = False
+        fk = fine[at]
+        a[rows] = np.where(found, np.maximum(fk - width, lo[o]), a[rows])
+        b[rows] = np.where(found, np.minimum(fk + width, hi[o]), b[rows])
+        rows = rows[found]
     out: list[SlowControl | None] = [None] * n
     if owner.size == 0:
         return out
     # the best maximum of each search (the first of equals): owner is sorted
-    bounds = np.searchsorted(owner, np.arange(n + 1))
+    bounds = np.searchsorted(owner, np.arange(n + 1)).tolist()
     for i, s in enumerate(searches):
         if bounds[i] == bounds[i + 1]:
             continue
