@@ -188,6 +188,7 @@ class Vectorized:
         self.function = function
         self.shared = tuple(shared)
         self._maps: dict[int, Compiled] = {}
+        self._views: dict[int, np.ndarray] = {}  # :meth:`inputs`
 
     @classmethod
     def from_expressions(cls, name: str, inputs: Sequence[ca.SX], outputs: Sequence[ca.SX],
@@ -217,9 +218,12 @@ class Vectorized:
         An array (inputs, n), a view of the map's own buffers: row i is input i at the
         points. Only for a function whose every input is a scalar and none ``shared``.
         """
-        if self.shared:
-            raise ValueError("inputs(): not with shared inputs")
-        return self._mapped(n)._all_in.reshape((self.function.n_in(), n))
+        view = self._views.get(n)
+        if view is None:
+            if self.shared:
+                raise ValueError("inputs(): not with shared inputs")
+            view = self._views[n] = self._mapped(n)._all_in.reshape((self.function.n_in(), n))
+        return view
 
     def evaluate(self, n: int) -> np.ndarray:
         """Evaluate the map of ``n`` points at its :meth:`inputs`: the outputs (rows, n).

@@ -82,6 +82,8 @@ _OUTPUTS = ("objective", "alpha", "axial_load", "normal_load", "reach", "lift", 
             "thrust", "mass_flow", "isp_ab", "feasible")
 """Rows of the compiled Eq. (21) evaluation, in order."""
 
+_FEASIBLE = _OUTPUTS.index("feasible")
+
 _INPUTS = ("M", "q", "V", "rho", "a", "L_o", "m", "D_1", "D_2", "eta_ab", "eta_r",
            "axial_on", "axial_max", "normal_on", "normal_max")
 """Inputs of the compiled Eq. (21) evaluation, in order: the first seven are the air's
@@ -278,12 +280,15 @@ class _Air:
 class _Points:
     """Points with a throttle setting each: Eq. (21) and its feasibility there.
 
-    The points are columns ``row`` of an :class:`_Air` (all of them when ``row`` is None).
+    The points are columns ``row`` of an :class:`_Air` (all of them when ``row`` is None),
+    point i with the setting ``(eta_ab, eta_r, mode)[owner[i]]``.
 
     The compiled :func:`_compiled_objective` is called once for all the points where the air
     was evaluated, whatever searches and settings they belong to; its inputs written into
     its buffers (:meth:`Vectorized.inputs`). The values at the points evaluated do not
-    depend on which others are.
+    depend on which others are. :attr:`objective` is J where the point is feasible, -inf
+    elsewhere; :attr:`ok` where it is feasible; :attr:`values` the outputs
+    (:data:`_OUTPUTS`) at the points evaluated, :attr:`evaluated` (in order).
     """
 
     PAD = 16
@@ -295,8 +300,9 @@ class _Points:
         n = air.h.size if row is None else row.size
         self.air, self.row = air, row
         air_ok = air.ok if row is None else air.ok[row]
-        every = air.every_point or bool(air_ok.all())
-        sel = np.arange(n) if every else air_ok.nonzero()[0]  # the points evaluated
+        sel = np.arange(n) if air.every_point else air_ok.nonzero()[0]  # the points evaluated
+        self.evaluated = sel
+        self.objective = np.full(n, -np.inf)
         if sel.size:
             size = -(-sel.size // self.PAD) * self.PAD
             pick = np.empty(size, int)  # the points evaluated, then padding (discarded)
@@ -308,9 +314,10 @@ class _Points:
             for i, column in enumerate(air.columns):
                 x[i] = column[at]
             o = owner[pick]
-            m = mode[o]
-            x[7] = air.decks[m, at]
-            x[8] = air.decks[air.modes + m, at]
+            deck = mode[o] * air.h.size + at  # the mode's C_T (or T_max_ab) in air.decks
+            decks = air.decks.ravel()
+            x[7] = decks[deck]
+            x[8] = decks[deck + air.modes * air.h.size]
             x[9] = eta_ab[o]
             x[10] = eta_r[o]
             c = constraints
@@ -318,18 +325,19 @@ class _Points:
             x[12] = c.axial_load.limit
             x[13] = float(c.normal_load.enabled)
             x[14] = c.normal_load.limit
-            values = fn.evaluate(size)
-            if every:
-                table = values[:, :n]
-            else:
-                table = np.zeros((len(_OUTPUTS), n))
-                table[:, sel] = values[:, :sel.size]
-        else:
-            table = np.zeros((len(_OUTPUTS), n))
-        self.cols = dict(zip(_OUTPUTS, table, strict=True))
-        self.ok = self.cols["feasible"] > 0.5
+            self.values = values = fn.evaluate(size)[:, :sel.size]
+            # a feasible J is finite, so the feasible points are those above -inf
+            self.objective[sel] = np.where(values[_FEASIBLE] > 0.5, values[0], -np.inf)
+        self.ok = self.objective > -np.inf
         if air.every_point:
             self.ok &= air_ok
+
+    def column(self, name: str) -> np.ndarray:
+        """Output ``name`` of :data:`_OUTPUTS` at every point (0 where not evaluated)."""
+        out = np.zeros(self.objective.size)
+        if self.evaluated.size:
+            out[self.evaluated] = self.values[_OUTPUTS.index(name)]
+        return out
 
     def flight_at(self, i: int) -> dict[str, float]:
         """The flight at point ``i`` (:attr:`SlowControl.flight`, with the altitude).
@@ -338,7 +346,9 @@ class _Points:
         """
         air = self.air
         j = i if self.row is None else int(self.row[i])
-        flight = {key: float(v[i]) for key, v in self.cols.items() if key != "feasible"}
+        at = int(np.searchsorted(self.evaluated, i))  # its column of the values
+        flight = {key: float(v) for key, v in zip(_OUTPUTS[:_FEASIBLE],
+                                                   self.values[:_FEASIBLE, at], strict=True)}
         flight.update(altitude=float(air.h[j]), speed=float(air.v[j]),
                       mach=float(air.fc.mach[j]),
                       dynamic_pressure=float(air.fc.dynamic_pressure[j]),
@@ -370,7 +380,7 @@ def objective_grid(
     air = _Air(model, constraints, energy * full, mass * full, h, every_point=True)
     p = _Points(model, constraints, air, None, np.zeros(h.shape, int), np.array([eta_ab]),
                 np.array([eta_r]), np.array([int(mode)]))
-    return p.cols["objective"], p.cols["alpha"], p.ok
+    return p.column("objective"), p.column("alpha"), p.ok
 
 
 def _candidates(n_modes: int) -> list[tuple[float, float, int]]:
@@ -466,7 +476,7 @@ def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[
     owner_of = np.arange(n).repeat(counts)
     coarse = _Points(model, constraints, air, row, owner_of, eta_ab, eta_r, mode)
     ok = coarse.ok
-    jm = np.where(ok, coarse.cols["objective"], -np.inf)
+    jm = coarse.objective
     # each point against its neighbours within its search (the ends are maxima on that side)
     first, last = np.zeros(jm.size, bool), np.zeros(jm.size, bool)
     first[start[:-1]] = True
@@ -493,7 +503,7 @@ def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[
         zoom_air = _Air(model, constraints, energy[z_owner], mass[z_owner], fine.ravel())
         zoom = _Points(model, constraints, zoom_air, None, z_owner, eta_ab, eta_r, mode)
         rounds.append(zoom)
-        jf = np.where(zoom.ok, zoom.cols["objective"], -np.inf).reshape(fine.shape)
+        jf = zoom.objective.reshape(fine.shape)
         k = np.argmax(jf, axis=1)
         at = (np.arange(rows.size), k)
         jk = jf[at]
