@@ -439,15 +439,17 @@ class _Search:
     setting: tuple[float, float, int]
 
 
-def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[_Search]
-                   ) -> list[SlowControl | None]:
+def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[_Search],
+                   airs: dict[tuple, _Air] | None = None) -> list[SlowControl | None]:
     """Best altitude of each search: local maxima of its grid, each zoomed twice.
 
     Each search is the paper's: a coarse grid of ``samples`` altitudes over its bounds, the
     local maxima of the feasible samples (ends included, a limit often binds there), two
     zooms of 41 points around each (to ~0.5 m), the best of them (the first of equals). The
     searches are evaluated together: one call of the compiled Eq. (21) for all coarse grids,
-    one per zoom level for all maxima.
+    one per zoom level for all maxima. ``airs`` keeps the coarse grids' air by their slow
+    states, for a later call on the same states (the rocket's settings after the
+    air-breather's).
     """
     n = len(searches)
     if n == 0:
@@ -463,9 +465,14 @@ def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[
              for s in searches]
     keys = list(states)
     sizes = [k[3] for k in keys]
-    grid_of = _coarse_grid(model, tuple((*k[2], k[3]) for k in keys))
-    air = _Air(model, constraints, np.array([k[0] for k in keys]).repeat(sizes),
-               np.array([k[1] for k in keys]).repeat(sizes), grid_of.h, grid=grid_of)
+    kept = tuple(keys)
+    air = None if airs is None else airs.get(kept)
+    if air is None:
+        grid_of = _coarse_grid(model, tuple((*k[2], k[3]) for k in keys))
+        air = _Air(model, constraints, np.array([k[0] for k in keys]).repeat(sizes),
+                   np.array([k[1] for k in keys]).repeat(sizes), grid_of.h, grid=grid_of)
+        if airs is not None:
+            airs[kept] = air
     # the rows of the searches' grids in the air, each search's first and last
     offset = np.cumsum([0, *sizes]).tolist()
     counts = [sizes[i] for i in state]
@@ -633,10 +640,12 @@ def search_slow_controls(model: AscentModel, constraints: Constraints,
         plans.append((first, [c for c in settings if c not in first],
                       _search_range(model, q.energy, q.altitude_range)))
 
+    airs: dict[tuple, _Air] = {}  # the coarse grids' air, shared by the two batches
+
     def run(tasks: list[tuple[int, tuple[float, float, int]]]) -> list[SlowControl | None]:
         return _best_on_grids(model, constraints, [
             _Search(requests[i].energy, requests[i].mass, plans[i][2], requests[i].samples, c)
-            for i, c in tasks])
+            for i, c in tasks], airs)
 
     best: list[SlowControl | None] = [None] * len(requests)
 
