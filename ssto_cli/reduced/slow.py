@@ -465,14 +465,14 @@ def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[
              for s in searches]
     keys = list(states)
     sizes = [k[3] for k in keys]
-    kept = tuple(keys)
-    air = None if airs is None else airs.get(kept)
+    air_key = tuple(keys)
+    air = None if airs is None else airs.get(air_key)
     if air is None:
         grid_of = _coarse_grid(model, tuple((*k[2], k[3]) for k in keys))
         air = _Air(model, constraints, np.array([k[0] for k in keys]).repeat(sizes),
                    np.array([k[1] for k in keys]).repeat(sizes), grid_of.h, grid=grid_of)
         if airs is not None:
-            airs[kept] = air
+            airs[air_key] = air
     # the rows of the searches' grids in the air, each search's first and last
     offset = np.cumsum([0, *sizes]).tolist()
     counts = [sizes[i] for i in state]
@@ -492,50 +492,50 @@ def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[
     left[1:] |= jm[1:] >= jm[:-1]
     right[:-1] |= jm[:-1] >= jm[1:]
     idx = (ok & left & right).nonzero()[0]  # the maxima, in order of search and altitude
-    owner = owner_of[idx]
-    a = grid[idx - 1 + first[idx]]  # the neighbours, or the point itself at an end
-    b = grid[idx + 1 - last[idx]]
-    j_best = jm[idx]
-    # where each maximum's best point is: the evaluation (0 the coarse grid) and its index
+    # per maximum (Python floats: a search has a few): its search, bracket, best J and where
+    # that is (the evaluation, 0 the coarse grid, and its index there)
+    owner = owner_of[idx].tolist()
+    a = grid[idx - 1 + first[idx]].tolist()  # the neighbours, or the point itself at an end
+    b = grid[idx + 1 - last[idx]].tolist()
+    j_best = jm[idx].tolist()
+    best_at = [(0, i) for i in idx.tolist()]
+    lowest, highest = lo.tolist(), hi.tolist()
     rounds = [coarse]
-    where_round = np.zeros(idx.size, int)
-    where_at = idx.copy()
-    rows = np.arange(idx.size)  # the maxima still zoomed
+    rows = list(range(len(owner)))  # the maxima still zoomed
     for level in range(2):
-        if rows.size == 0:
+        if not rows:
             break
-        fine = _linspace_rows(a[rows], b[rows], ZOOM_POINTS)
-        o = owner[rows]
-        z_owner = o.repeat(ZOOM_POINTS)
+        fine = _linspace_rows(np.array([a[r] for r in rows]), np.array([b[r] for r in rows]),
+                              ZOOM_POINTS)
+        z_owner = np.array([owner[r] for r in rows]).repeat(ZOOM_POINTS)
         zoom_air = _Air(model, constraints, energy[z_owner], mass[z_owner], fine.ravel())
         zoom = _Points(model, constraints, zoom_air, None, z_owner, eta_ab, eta_r, mode)
         rounds.append(zoom)
-        jf = zoom.objective.reshape(fine.shape)
-        k = np.argmax(jf, axis=1)
-        at = (np.arange(rows.size), k)
-        jk = jf[at]
-        found = jk > -np.inf  # a feasible J is finite
-        better = jk >= j_best[rows]  # (never where none is found)
-        j_best[rows[better]] = jk[better]
-        where_round[rows[better]] = level + 1
-        where_at[rows[better]] = (at[0] * ZOOM_POINTS + k)[better]
-        width = (b[rows] - a[rows]) / (ZOOM_POINTS - 1)
-        fk = fine[at]
-        a[rows] = np.where(found, np.maximum(fk - width, lo[o]), a[rows])
-        b[rows] = np.where(found, np.minimum(fk + width, hi[o]), b[rows])
-        rows = rows[found]
+        # each bracket's best point (the first of equals), -inf where none is feasible
+        at = np.arange(len(rows)) * ZOOM_POINTS + zoom.objective.reshape(fine.shape).argmax(1)
+        jk, fk = zoom.objective[at].tolist(), fine.ravel()[at].tolist()
+        kept = []
+        for i, r in enumerate(rows):
+            if jk[i] == -np.inf:
+                continue  # nothing feasible in the bracket: the maximum stays as it is
+            if jk[i] >= j_best[r]:
+                j_best[r], best_at[r] = jk[i], (level + 1, int(at[i]))
+            width = (b[r] - a[r]) / (ZOOM_POINTS - 1)
+            a[r] = max(fk[i] - width, lowest[owner[r]])
+            b[r] = min(fk[i] + width, highest[owner[r]])
+            kept.append(r)
+        rows = kept
+    # the best maximum of each search (the first of equals)
+    best: dict[int, int] = {}
+    for r, i in enumerate(owner):
+        if i not in best or j_best[r] > j_best[best[i]]:
+            best[i] = r
     out: list[SlowControl | None] = [None] * n
-    if owner.size == 0:
-        return out
-    # the best maximum of each search (the first of equals): owner is sorted
-    bounds = np.searchsorted(owner, np.arange(n + 1)).tolist()
-    for i, s in enumerate(searches):
-        if bounds[i] == bounds[i + 1]:
-            continue
-        w = bounds[i] + int(np.argmax(j_best[bounds[i]:bounds[i + 1]]))
-        flight = rounds[where_round[w]].flight_at(int(where_at[w]))
-        out[i] = SlowControl(flight.pop("altitude"), flight["alpha"], *s.setting,
-                             float(j_best[w]), "", flight)
+    for i, r in best.items():
+        level, at_best = best_at[r]
+        flight = rounds[level].flight_at(at_best)
+        out[i] = SlowControl(flight.pop("altitude"), flight["alpha"], *searches[i].setting,
+                             j_best[r], "", flight)
     return out
 
 
