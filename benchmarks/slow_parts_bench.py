@@ -14,7 +14,8 @@ Usage: python benchmarks/slow_parts_bench.py [--repeat 5] [--guide] [--search]
 * With ``--search``: one slow-control search (as ``reduce_bench.py`` times it) by part: the
   engine decks (their spline look-ups; the arithmetic after them is compiled with Eq. 21 for
   the tabulated engine), the compiled objective, the flight conditions and the rest, with the points
-  each part evaluates per search; medians over ``--repeat`` rounds.
+  each part evaluates per search; medians over ``--repeat`` rounds (wall time, or with
+  ``--cpu`` the process's CPU time, steadier under load).
 
 Prints the load average before and after.
 """
@@ -28,6 +29,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+CLOCK = time.perf_counter
+"""The clock of ``--search``: wall time, or with ``--cpu`` the process's CPU time."""
 
 
 def _load() -> str:
@@ -42,11 +45,11 @@ def _timed(owner: object, name: str, label: str, parts: dict[str, float],
     fn = getattr(owner, name)
 
     def wrapper(*args: object, **kw: object) -> object:
-        t = time.perf_counter()
+        t = CLOCK()
         try:
             return fn(*args, **kw)
         finally:
-            parts[label] = parts.get(label, 0.0) + time.perf_counter() - t
+            parts[label] = parts.get(label, 0.0) + CLOCK() - t
             if count is not None:
                 import numpy as np
 
@@ -173,11 +176,11 @@ def search(repeat: int) -> None:
     for _ in range(repeat):
         parts.clear()
         points.clear()
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         for k in at:
             for _ in range(5):
                 slow.slow_control(model, case.constraints, a["energy"][k], a["mass"][k], span)
-        total = time.perf_counter() - t0
+        total = CLOCK() - t0
         rounds.setdefault("one search, in all", []).append(total / calls)
         for label, t in parts.items():
             rounds.setdefault(label, []).append(t / calls)
@@ -192,7 +195,12 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--guide", action="store_true")
     ap.add_argument("--search", action="store_true", help="one search by part")
+    ap.add_argument("--cpu", action="store_true",
+                    help="--search in CPU time (time.process_time) instead of wall time")
     args = ap.parse_args()
+    if args.cpu:
+        global CLOCK
+        CLOCK = time.process_time
     print(f"load average before: {_load()}", flush=True)
     if args.guide:
         guide()

@@ -1,0 +1,94 @@
+"""One Eq. (21) search: this tree's slow control against another tree's, in one process.
+
+Usage:
+    python benchmarks/slow_search_bench.py OLD [--rounds 30]
+
+OLD is a source tree of another version (for example ``git archive <commit> | tar -x -C
+OLD``). Its ``ssto_cli/reduced/slow.py`` is loaded beside this tree's (the rest of the
+package is this tree's), and the two are called alternately on the 20 slow states of the
+paper-qaQ ascent that ``reduce_bench.py`` times (each round: the 20 states, 3 calls each,
+one version then the other, the order swapped every round). Both feel the same load, so
+their ratio is steadier under load than two processes'. Prints the load average before and
+after, the median and least CPU time of one search per version over the rounds, their
+ratio, and whether the two gave the same slow controls (every field and the flight at the
+chosen point, bit for bit).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def _module(path: Path, name: str) -> object:
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # (its dataclasses look their module up)
+    spec.loader.exec_module(module)
+    return module
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("old", type=Path, help="the other version's source tree")
+    ap.add_argument("--rounds", type=int, default=30)
+    args = ap.parse_args()
+    print(f"load average before: {_load()}", flush=True)
+    sys.path.insert(0, str(ROOT))
+    import numpy as np
+
+    from ssto_cli.io.cases import load_case
+    from ssto_cli.model.atmosphere import standard_atmosphere
+    from ssto_cli.model.dynamics import AscentModel
+    from ssto_cli.reduced import slow
+    from ssto_cli.reduced.reduce import reduced_trajectory
+
+    versions = {"old": _module(args.old.resolve() / "ssto_cli" / "reduced" / "slow.py",
+                               "slow_old"), "this": slow}
+    case = load_case(ROOT / "configs" / "paper-qaQ.yaml").case
+    model = AscentModel(case.vehicle, standard_atmosphere())
+    a = reduced_trajectory(case, model, order=0).arrays
+    span = (0.5 * case.initial.altitude, case.target.atmosphere_edge)
+    states = [(a["energy"][k], a["mass"][k])
+              for k in np.linspace(0, len(a["energy"]) - 1, 20).astype(int)]
+
+    def search(module: object) -> list:
+        return [module.slow_control(model, case.constraints, e, m, span)  # type: ignore[attr-defined]
+                for e, m in states]
+
+    found = {}
+    for name, module in versions.items():  # compiled and warm before the timing
+        found[name] = [(s.altitude, s.alpha, s.eta_ab, s.eta_r, s.mode, s.objective, s.active,
+                        sorted(s.flight.items())) for s in search(module)]
+    times: dict[str, list[float]] = {name: [] for name in versions}
+    names = list(versions)
+    for r in range(args.rounds):
+        for name in names[r % 2:] + names[:r % 2]:
+            c0 = time.process_time()
+            for _ in range(3):
+                search(versions[name])
+            times[name].append((time.process_time() - c0) / (3 * len(states)))
+    med = {name: statistics.median(t) for name, t in times.items()}
+    for name, t in times.items():
+        print(f"one search, {name}: CPU {1e3 * med[name]:.3f} ms (median of {args.rounds} "
+              f"rounds), least {1e3 * min(t):.3f} ms")
+    print(f"ratio this / old: {med['this'] / med['old']:.3f} (medians), "
+          f"{min(times['this']) / min(times['old']):.3f} (least)")
+    print("the same slow controls:", "yes" if found["old"] == found["this"] else "NO")
+    print(f"load average after: {_load()}")
+
+
+if __name__ == "__main__":
+    main()
