@@ -188,6 +188,7 @@ class Vectorized:
         self.function = function
         self.shared = tuple(shared)
         self._maps: dict[int, Compiled] = {}
+        self._views: dict[int, np.ndarray] = {}  # :meth:`inputs`
 
     @classmethod
     def from_expressions(cls, name: str, inputs: Sequence[ca.SX], outputs: Sequence[ca.SX],
@@ -210,6 +211,29 @@ class Vectorized:
             fn = self._maps[n] = Compiled(self.function.map(
                 f"{self.function.name()}_{n}", "serial", n, list(self.shared), []))
         return fn
+
+    def inputs(self, n: int) -> np.ndarray:
+        """The input array of the map of ``n`` points, to fill before :meth:`evaluate`.
+
+        An array (inputs, n), a view of the map's own buffers: row i is input i at the
+        points. Only for a function whose every input is a scalar and none ``shared``.
+        """
+        view = self._views.get(n)
+        if view is None:
+            if self.shared:
+                raise ValueError("inputs(): not with shared inputs")
+            view = self._views[n] = self._mapped(n)._all_in.reshape((self.function.n_in(), n))
+        return view
+
+    def evaluate(self, n: int) -> np.ndarray:
+        """Evaluate the map of ``n`` points at its :meth:`inputs`: the outputs (rows, n).
+
+        The same values as :meth:`__call__` at those inputs, without its per-input copies: a
+        fresh array, the outputs' elements as rows, the points as columns.
+        """
+        fn = self._mapped(n)
+        fn._trigger()
+        return fn._all_out.reshape((n, -1)).T.copy()
 
     def __call__(self, *args: float | np.ndarray) -> np.ndarray:
         """Outputs at the broadcast points: an array (rows of the outputs, *points' shape)."""
