@@ -172,6 +172,14 @@ def test_sweep_file_problems_name_the_field_and_quote_what_is_written(tmp_path):
     path = sweep_file(tmp_path, "command: reduce\nparameters: {}\n")
     with pytest.raises(CaseError, match="parameters: the mapping is empty"):
         load_sweep(path)
+    # a name that does not match its pattern says what a name may be, not the pattern
+    path = sweep_file(tmp_path, "name: 'bad name!'\ncommand: reduce\nparameters:\n"
+                      "  target.final_mach: [21]\n")
+    with pytest.raises(CaseError) as info:
+        load_sweep(path)
+    assert info.value.problems == [("name", "expected a name of at most 41 letters, digits, "
+                                            "'.', '_' or '-', starting with a letter or digit; "
+                                            "got 'bad name!'")]
     # an option that is no word nor number: one problem, at the item
     path = sweep_file(tmp_path, "command: reduce\noptions: [[1]]\nparameters:\n"
                       "  target.final_mach: [21]\n")

@@ -381,7 +381,8 @@ class SweepFile(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    name: str | None = Field(None, pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]{0,40}$")
+    name: str | None = Field(None, pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]{0,40}$", description=(
+        "a name of at most 41 letters, digits, '.', '_' or '-', starting with a letter or digit"))
     description: str = ""
     base: str = Field(min_length=1, description="the base case file, relative to the sweep file")
     command: Literal["optimize", "reduce", "guide"]

@@ -237,6 +237,9 @@ def validation_problems(
                        else "the mapping is empty; expected at least one entry")
         elif kind == "value_error":
             message = str(err.get("msg", "")).removeprefix("Value error, ")
+        elif kind == "string_pattern_mismatch" and model is not None and (
+                described := _description(model, loc)):
+            message = f"expected {described}; got {_short(err.get('input'))}"
         elif kind in _BOUNDS:
             message = str(err.get("msg", kind))
             for lead in ("Input should be ", "Tuple should have ", "List should have ",
