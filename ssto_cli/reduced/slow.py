@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from itertools import accumulate
 from typing import Any
 
 import casadi as ca
@@ -474,9 +475,9 @@ def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[
         if airs is not None:
             airs[air_key] = air
     # the rows of the searches' grids in the air, each search's first and last
-    offset = np.cumsum([0, *sizes]).tolist()
+    offset = list(accumulate(sizes, initial=0))
     counts = [sizes[i] for i in state]
-    start = np.cumsum([0, *counts]).tolist()
+    start = list(accumulate(counts, initial=0))
     every = np.arange(offset[-1])
     row = np.concatenate([every[offset[i]:offset[i + 1]] for i in state]) if n > 1 else every
     grid = air.h[row]
