@@ -118,19 +118,26 @@ class AirData:
         self.outputs = outputs
         self.fusion = fusion
         self.margin = margin
-        self._memo: tuple[tuple[float, float, float], dict[str, tuple[float, float]]] | None = None
+        # what every update reads, looked up once (the same numbers)
+        self._q_var = errors.sensor_variance("dynamic_pressure")
+        self._heat_var = errors.sensor_variance("heating")
+        self._q_bias = errors.bias["dynamic_pressure"]
+        self._heat_bias = errors.bias["heating"]
+        self._memo: tuple[float, float, float, tuple[float, float, float, float]] | None = None
 
     def _estimates(self, radius: float, energy: float, mass: float
-                   ) -> dict[str, tuple[float, float]]:
-        """(estimate, 1-sigma relative bias) of q and Q at the navigation state."""
-        key = (radius, energy, mass)
-        if self._memo is not None and self._memo[0] == key:
-            return self._memo[1]
+                   ) -> tuple[float, float, float, float]:
+        """(q, its 1-sigma relative bias, Q, its bias): the estimates at the navigation state.
+
+        Computed once per state (the supervisor and the law ask several times an update).
+        """
+        memo = self._memo
+        if memo is not None and memo[0] == radius and memo[1] == energy and memo[2] == mass:
+            return memo[3]
         e = self.errors
         q_s = float(self.measured.evaluate("dynamic_pressure", radius, energy, mass).value)
         heat_s = float(self.measured.evaluate("heating", radius, energy, mass).value)
-        out = {"dynamic_pressure": (q_s, e.bias["dynamic_pressure"]),
-               "heating": (heat_s, e.bias["heating"])}
+        out = (q_s, self._q_bias, heat_s, self._heat_bias)
         if self.fusion:
             m = self.outputs.model
             q_m = self.outputs.evaluate("dynamic_pressure", radius, energy, mass)
@@ -142,22 +149,20 @@ class AirData:
             rho_sd = e.density.sigma_at(radius - m.earth_radius)
             nav_sd = math.sqrt(rho_sd**2 + (beta * e.altitude) ** 2
                                + (2.0 * e.speed / speed) ** 2)
-            q_hat, q_var, q_bias = _blend((q_s, q_m.value),
-                                          (e.sensor_variance("dynamic_pressure"), nav_sd**2),
-                                          (e.bias["dynamic_pressure"], nav_sd))
+            q_hat, q_var, q_bias = _blend((q_s, q_m.value), (self._q_var, nav_sd**2),
+                                          (self._q_bias, nav_sd))
             heat_q = heat_m * math.sqrt(max(q_hat, 0.0) / q_m.value)
             heat_q_var = 0.25 * q_var + (2.0 * e.speed / speed) ** 2
             heat_q_bias = math.hypot(0.5 * q_bias, 2.0 * e.speed / speed)
-            heat_hat, _, heat_bias = _blend((heat_s, heat_q),
-                                            (e.sensor_variance("heating"), heat_q_var),
-                                            (e.bias["heating"], heat_q_bias))
-            out = {"dynamic_pressure": (q_hat, q_bias), "heating": (heat_hat, heat_bias)}
-        self._memo = (key, out)
+            heat_hat, _, heat_bias = _blend((heat_s, heat_q), (self._heat_var, heat_q_var),
+                                            (self._heat_bias, heat_q_bias))
+            out = (q_hat, q_bias, heat_hat, heat_bias)
+        self._memo = (radius, energy, mass, out)
         return out
 
     def value(self, name: str, radius: float, energy: float, mass: float) -> float:
         """The estimate of q or Q at the navigation state."""
-        return self._estimates(radius, energy, mass)[name][0]
+        return self._estimates(radius, energy, mass)[_INDEX[name]]
 
     def held_fraction(self, name: str, radius: float, energy: float, mass: float) -> float:
         """1 - k sigma_b: the fraction of the limit the guidance holds ``name`` at."""
@@ -166,5 +171,18 @@ class AirData:
         if name == "axial_load":
             sd = self.errors.bias["axial_load"]
         else:
-            sd = self._estimates(radius, energy, mass)[name][1]
+            sd = self._estimates(radius, energy, mass)[_INDEX[name] + 1]
         return 1.0 - self.margin * sd
+
+    def held_fractions(self, radius: float, energy: float, mass: float
+                       ) -> tuple[float, float, float]:
+        """:meth:`held_fraction` of q, the axial load and Q (the order the ascent meets them)."""
+        k = self.margin
+        if k <= 0.0:
+            return 1.0, 1.0, 1.0
+        est = self._estimates(radius, energy, mass)
+        return 1.0 - k * est[1], 1.0 - k * self.errors.bias["axial_load"], 1.0 - k * est[3]
+
+
+_INDEX = {"dynamic_pressure": 0, "heating": 2}
+"""Where each estimate is in :meth:`AirData._estimates`' tuple (its bias follows it)."""

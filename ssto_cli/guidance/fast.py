@@ -190,7 +190,7 @@ class OutputModels:
         self._flown_axial: dict[int, Compiled] = {}
         self._forces: dict[int, Compiled] = {}
         self._last: dict[str, tuple[tuple, OutputDerivatives]] = {}
-        self._atmosphere_memo: tuple[tuple[float, float], tuple[float, ...]] | None = None
+        self._atmosphere_memo: tuple[float, float, dict[str, OutputDerivatives]] | None = None
 
     @cached_property
     def _atmosphere_outputs(self) -> Compiled:
@@ -283,6 +283,15 @@ class OutputModels:
         The last result of each output is kept: the supervisor and the fast law of one
         guidance update ask for the same output at the same state.
         """
+        if name == "dynamic_pressure" or name == "heating":
+            # q and Q come from one call, kept for the state (both are asked at a state)
+            memo = self._atmosphere_memo
+            if memo is None or memo[0] != radius or memo[1] != energy:
+                v = self._atmosphere_outputs.call(radius, energy)
+                memo = self._atmosphere_memo = (radius, energy, {
+                    "dynamic_pressure": OutputDerivatives(v[0], v[1], v[2]),
+                    "heating": OutputDerivatives(v[3], v[4], v[5])})
+            return memo[2][name]
         key = (radius, energy, mass, mode, eta_ab, eta_r)
         last = self._last.get(name)
         if last is not None and last[0] == key:
@@ -296,14 +305,7 @@ class OutputModels:
         if name == "altitude":
             return OutputDerivatives(radius - self.model.earth_radius, 1.0, 0.0)
         if name in ("dynamic_pressure", "heating"):
-            # q and Q come from one call (the last one kept: both are asked at a state)
-            memo = self._atmosphere_memo
-            if memo is None or memo[0] != (radius, energy):
-                memo = self._atmosphere_memo = ((radius, energy),
-                                                self._atmosphere_outputs.call(radius, energy))
-            v = memo[1]
-            j = 0 if name == "dynamic_pressure" else 3
-            return OutputDerivatives(v[j], v[j + 1], v[j + 2])
+            return self.evaluate(name, radius, energy, mass)
         if name == "axial_load":
             v = self._axial_function(mode).call(radius, energy, mass, eta_ab, eta_r)
             return OutputDerivatives(v[0], v[1], v[2])

@@ -44,7 +44,7 @@ from ssto_cli.guidance.fast import (
     OutputModels,
     SlowReference,
 )
-from ssto_cli.model.case import Case
+from ssto_cli.model.case import CONSTRAINT_NAMES, Case
 from ssto_cli.model.dispersion import flown_parameters
 from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.reduced.reduce import SlowManifold, SlowPoint
@@ -142,6 +142,8 @@ class Guidance:
     airdata: AirData | None = field(init=False, default=None)
     """With ``guidance.air_data_fusion`` or ``guidance.limit_margin``: the estimates and margins."""
     _held: dict[str, float] = field(init=False, default_factory=dict)
+    _limit: dict[str, float] = field(init=False, default_factory=dict)
+    _enabled: dict[str, bool] = field(init=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         g = self.case.guidance
@@ -170,6 +172,10 @@ class Guidance:
         self.controllers = {
             name: FastController(name, getattr(g, name)) for name in OUTPUTS
         }
+        # the limits, looked up once (the supervisor reads them several times an update)
+        cons = self.case.constraints
+        self._limit = {name: cons.by_name(name).limit for name in CONSTRAINT_NAMES}
+        self._enabled = {name: cons.by_name(name).enabled for name in CONSTRAINT_NAMES}
 
     @property
     def law(self) -> str:
@@ -250,9 +256,9 @@ class Guidance:
         energy = float(self.model.specific_energy(v, r))
         mode = self._mode if self._mode is not None else 0
         out = {}
+        enabled = self._enabled
         for name in names:
-            c = self.case.constraints.by_name(name)
-            if not c.enabled:
+            if not enabled[name]:
                 continue
             value = self.value(name, r, energy, m, mode)
             if name == "axial_load" and self._alpha_flown is not None:
@@ -264,15 +270,18 @@ class Guidance:
     def held_limit(self, name: str) -> float:
         """The value the guidance holds limit ``name`` at (below it by the margin, if any)."""
         held = self._held.get(name)
-        return held if held is not None else self.case.constraints.by_name(name).limit
+        return held if held is not None else self._limit[name]
 
     def _update_held(self, state: tuple[float, float, float, float]) -> None:
         if self.airdata is None:
             return
         v, _, r, m = state
         energy = float(self.model.specific_energy(v, r))
-        self._held = {name: self.case.constraints.by_name(name).limit
-                      * self.airdata.held_fraction(name, r, energy, m) for name in _SEQUENCE}
+        f_q, f_a, f_heat = self.airdata.held_fractions(r, energy, m)  # in _SEQUENCE's order
+        limit = self._limit
+        self._held = {"dynamic_pressure": limit["dynamic_pressure"] * f_q,
+                      "axial_load": limit["axial_load"] * f_a,
+                      "heating": limit["heating"] * f_heat}
 
     def _most_exceeded(self, state: tuple[float, float, float, float]) -> str | None:
         """A later limit of the sequence q, a, Q reached by more than the tracked one's.
@@ -356,8 +365,7 @@ class Guidance:
             return d
         g = self.model.mu / r**2
         for name, k in (("dynamic_pressure", 2.0), ("heating", 3.0)):
-            c = cons.by_name(name)
-            if not c.enabled:
+            if not self._enabled[name]:
                 continue
             y = self.value(name, r, energy, m, d.mode)
             hold = (1.0 + LIMIT_THROTTLE_DEADBAND) * self.held_limit(name)
@@ -414,7 +422,7 @@ class Guidance:
         r_s = self.model.earth_radius + slow.altitude
         y_s = self.outputs.evaluate(name, r_s, energy, mass, decision.mode,
                                     decision.planned_eta_ab, decision.eta_r).value
-        if name in self._held and self.case.constraints.by_name(name).enabled:
+        if name in self._held and self._enabled[name]:
             y_s = min(y_s, self._held[name])  # the margin below an active limit
         return y_s - bias
 

@@ -150,25 +150,33 @@ class CampaignSensors:
                      for name in d.measurement}
         self._first = True
         self.truth = (0.0, 0.0, 0.0, 0.0)
+        self._advance = [n.advance for n in self.noise.values()]
+        self._errors: dict[str, float] = {}
+        self._refresh()
+
+    def _refresh(self) -> None:
+        """The current errors, bias plus noise, kept until the next update."""
+        self._errors = {name: self.bias[name] + n.value for name, n in self.noise.items()}
+        get = self._errors.get
+        self._nav = (get("velocity", 0.0), get("flight_path_angle", 0.0), get("altitude", 0.0))
 
     def error(self, name: str) -> float:
         """The current error of a measured output (relative) or a navigated state."""
-        if name not in self.noise:
-            return 0.0
-        return self.bias[name] + self.noise[name].value
+        return self._errors.get(name, 0.0)
 
     def update(self, t: float, y: Sequence[float] | np.ndarray) -> None:
         """Advance every noise to this update and keep the true state."""
         if not self._first:
-            for n in self.noise.values():
-                n.advance()
+            for advance in self._advance:
+                advance()
+            self._refresh()
         self._first = False
         self.truth = (float(y[0]), float(y[1]), float(y[2]), float(y[3]))
 
     def navigate(self, y: Sequence[float] | np.ndarray) -> tuple[float, float, float, float]:
         """The navigation state: the true one with the navigation errors."""
-        return (float(y[0]) + self.error("velocity"), float(y[1]) + self.error("flight_path_angle"),
-                float(y[2]) + self.error("altitude"), float(y[3]))
+        dv, dg, dh = self._nav
+        return (float(y[0]) + dv, float(y[1]) + dg, float(y[2]) + dh, float(y[3]))
 
 
 class _MeasuredOutputs:
@@ -179,11 +187,16 @@ class _MeasuredOutputs:
         self.sensors = sensors
         self.model = base.model
 
+        self._energy: tuple[tuple[float, float, float, float], float] | None = None
+
     def evaluate(self, name: str, radius: float, energy: float, mass: float, mode: int = 0,
                  eta_ab: float = 1.0, eta_r: float = 0.0) -> OutputDerivatives:
-        v, _, r, m = self.sensors.truth
-        e = float(self.model.specific_energy(v, r))
-        d = self.base.evaluate(name, r, e, m, mode, eta_ab, eta_r)
+        truth = self.sensors.truth
+        v, _, r, m = truth
+        memo = self._energy  # the true state's energy, once per update
+        if memo is None or memo[0] is not truth:
+            memo = self._energy = (truth, float(self.model.specific_energy(v, r)))
+        d = self.base.evaluate(name, r, memo[1], m, mode, eta_ab, eta_r)
         return OutputDerivatives(d.value * (1.0 + self.sensors.error(name)), d.h1, d.h2)
 
     def flown_axial_load(self, speed: float, radius: float, mass: float, alpha: float,

@@ -110,7 +110,7 @@ class CompiledDynamics:
                 mach = m.flight_condition(y_new[0], y_new[2]).mach
                 return [y, u, h], [ca.vertcat(y_new, norm, mach)]
 
-            self._steps[mode] = self.functions.function(f"dp5_step_{mode}", build)
+            self._steps[mode] = self.functions.function(f"dp5_step_{mode}", build, cse=True)
         return self._steps[mode]
 
 
