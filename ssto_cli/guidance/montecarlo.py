@@ -118,6 +118,18 @@ class _Kit:
         self.outputs = probe.outputs
         self.inverter = probe.inverter
 
+    def law(self, model: AscentModel, case: Case, flown: AscentModel) -> Guidance:
+        """A fresh guidance law for a run, on this process's compiled nominal outputs.
+
+        The air data's model outputs are the law's (one memo of q and Q per state: the
+        estimates and the fast law ask for them at the same navigation state).
+        """
+        law = Guidance(model, case, self.manifold, measurement_model=flown)
+        law.outputs, law.inverter = self.outputs, self.inverter
+        if law.airdata is not None:
+            law.airdata.outputs = self.outputs
+        return law
+
 
 _KITS: dict[str, _Kit] = {}
 
@@ -233,8 +245,7 @@ def fly_run(ctx: CampaignContext, run: int) -> dict[str, Any]:
     scalars, profiles = d.draw(ctx.seed, run)
     flown = perturbed_model(dispersed_model(model, case.guidance.dispersion), scalars, profiles)
     case_k = _initial_case(case, scalars, model.g0)
-    law = Guidance(model, case_k, kit.manifold, measurement_model=flown)
-    law.outputs, law.inverter = kit.outputs, kit.inverter
+    law = kit.law(model, case_k, flown)
     sensors = None
     if any(not e.nominal for e in d.measurement.values()):
         sensors = CampaignSensors(d, scalars, case.guidance.update_period, ctx.seed, run, model)
@@ -359,8 +370,7 @@ def fly_nominal(ctx: CampaignContext) -> tuple[dict[str, float | None], dict[str
     kit = _kit(ctx)
     case, model = ctx.case, ctx.model
     flown = dispersed_model(model, case.guidance.dispersion)
-    law = Guidance(model, case, kit.manifold, measurement_model=flown)
-    law.outputs, law.inverter = kit.outputs, kit.inverter
+    law = kit.law(model, case, flown)
     if case.target.stop == "orbit":
         flight, arrays, cons, orbit_figures = _fly_to_orbit(ctx, kit, case, flown, law, None)
     else:

@@ -262,17 +262,7 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
             end = "time_limit"
             message = f"time limit {time_limit:.0f} s reached at M {mach:.2f}"
             break
-        rates = dyn.rates(d.mode)
         held = None if continuous else (c.alpha, d.eta_ab, d.eta_r)  # sample and hold
-
-        def rhs(_t: float, yy: np.ndarray, d: Decision = d, rates: Compiled = rates,
-                u: tuple | None = held) -> np.ndarray:
-            if u is None:  # the law evaluated at every step of the integrator
-                cc = guidance.command((yy[0], yy[1], yy[2], yy[3]) if sensors is None
-                                      else sensors.navigate(yy), d)
-                return rates.first(yy, (cc.alpha, d.eta_ab, d.eta_r))
-            return rates.first(yy, u)
-
         t_next = (len(rows)) * period  # the k-th update is at k * period (no drift)
         span = t_next - t
         if compiled_step and not continuous:
@@ -294,6 +284,16 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
                 if progress is not None:
                     progress(t, mach)
                 continue
+        rates = dyn.rates(d.mode)
+
+        def rhs(_t: float, yy: np.ndarray, d: Decision = d, rates: Compiled = rates,
+                u: tuple | None = held) -> np.ndarray:
+            if u is None:  # the law evaluated at every step of the integrator
+                cc = guidance.command((yy[0], yy[1], yy[2], yy[3]) if sensors is None
+                                      else sensors.navigate(yy), d)
+                return rates.first(yy, (cc.alpha, d.eta_ab, d.eta_r))
+            return rates.first(yy, u)
+
         sol = solve_ivp(rhs, (t, t_next), np.array(y), method="RK45", rtol=RTOL, atol=ATOL,
                         first_step=span, max_step=span, events=events)
         nfev += sol.nfev
