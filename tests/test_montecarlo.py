@@ -328,6 +328,10 @@ class _Reading:
         d = self.outputs.evaluate(name, radius, energy, mass)
         return d._replace(value=d.value * (1.0 + self.errors.get(name, 0.0)))
 
+    def air_data(self, radius, energy, mass):
+        return tuple(self.evaluate(name, radius, energy, mass).value
+                     for name in ("dynamic_pressure", "heating"))
+
 
 def _airdata_case(quick):
     from ssto_cli.guidance.airdata import AirDataErrors

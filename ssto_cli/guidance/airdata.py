@@ -28,18 +28,17 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
-from ssto_cli.guidance.fast import OutputDerivatives, OutputModels
+from ssto_cli.guidance.fast import OutputModels
 from ssto_cli.model.uncertainty import AltitudeProfile, Dispersions
 
 __all__ = ["AirData", "AirDataErrors", "MeasuredSource"]
 
 
 class MeasuredSource(Protocol):
-    """What the air data and accelerometers report (see :class:`OutputModels`)."""
+    """What the air data report (see :meth:`OutputModels.air_data`)."""
 
-    def evaluate(self, name: str, radius: float, energy: float, mass: float, mode: int = 0,
-                 eta_ab: float = 1.0, eta_r: float = 0.0) -> OutputDerivatives:
-        """The reading of output ``name`` (its value; h1, h2 the model's)."""
+    def air_data(self, radius: float, energy: float, mass: float) -> tuple[float, float]:
+        """The readings of q and Q."""
         ...
 
 
@@ -81,17 +80,16 @@ class AirDataErrors:
         return self.bias[name] ** 2 + self.noise[name] ** 2
 
 
-def _blend(values: tuple[float, float], variances: tuple[float, float],
-           biases: tuple[float, float]) -> tuple[float, float, float]:
-    """Inverse-variance blend: (estimate, its variance, its 1-sigma bias)."""
-    a, b = variances
-    if a <= 0.0 or b <= 0.0:  # an exact source wins
-        k = 0 if a <= 0.0 else 1
-        return values[k], max(variances[k], 0.0), biases[k]
-    wa, wb = 1.0 / a, 1.0 / b
+def _blend(x: float, y: float, var_x: float, var_y: float, bias_x: float, bias_y: float
+           ) -> tuple[float, float, float]:
+    """Inverse-variance blend of x and y: (estimate, its variance, its 1-sigma bias)."""
+    if var_x <= 0.0 or var_y <= 0.0:  # an exact source wins
+        if var_x <= 0.0:
+            return x, max(var_x, 0.0), bias_x
+        return y, max(var_y, 0.0), bias_y
+    wa, wb = 1.0 / var_x, 1.0 / var_y
     w = wa + wb
-    return ((wa * values[0] + wb * values[1]) / w, 1.0 / w,
-            math.hypot(wa * biases[0], wb * biases[1]) / w)
+    return (wa * x + wb * y) / w, 1.0 / w, math.hypot(wa * bias_x, wb * bias_y) / w
 
 
 class AirData:
@@ -134,28 +132,26 @@ class AirData:
         memo = self._memo
         if memo is not None and memo[0] == radius and memo[1] == energy and memo[2] == mass:
             return memo[3]
-        e = self.errors
-        q_s = float(self.measured.evaluate("dynamic_pressure", radius, energy, mass).value)
-        heat_s = float(self.measured.evaluate("heating", radius, energy, mass).value)
+        q_s, heat_s = self.measured.air_data(radius, energy, mass)
         out = (q_s, self._q_bias, heat_s, self._heat_bias)
         if self.fusion:
+            e = self.errors
             m = self.outputs.model
-            q_m = self.outputs.evaluate("dynamic_pressure", radius, energy, mass)
-            heat_m = self.outputs.evaluate("heating", radius, energy, mass).value
+            q_m, q_m1, _, heat_m, _, _ = self.outputs.atmosphere(radius, energy)
             w = energy + m.mu / radius  # V^2 / 2
             speed = math.sqrt(2.0 * w)
             # beta = -d ln(rho)/dh from q1 = -(q beta + mu rho / r^2), rho = q / w
-            beta = -q_m.h1 / q_m.value - m.mu / (radius**2 * w)
+            beta = -q_m1 / q_m - m.mu / (radius**2 * w)
             rho_sd = e.density.sigma_at(radius - m.earth_radius)
-            nav_sd = math.sqrt(rho_sd**2 + (beta * e.altitude) ** 2
-                               + (2.0 * e.speed / speed) ** 2)
-            q_hat, q_var, q_bias = _blend((q_s, q_m.value), (self._q_var, nav_sd**2),
-                                          (self._q_bias, nav_sd))
-            heat_q = heat_m * math.sqrt(max(q_hat, 0.0) / q_m.value)
-            heat_q_var = 0.25 * q_var + (2.0 * e.speed / speed) ** 2
-            heat_q_bias = math.hypot(0.5 * q_bias, 2.0 * e.speed / speed)
-            heat_hat, _, heat_bias = _blend((heat_s, heat_q), (self._heat_var, heat_q_var),
-                                            (self._heat_bias, heat_q_bias))
+            speed_sd = 2.0 * e.speed / speed  # relative sigma of V^2
+            nav_sd = math.sqrt(rho_sd**2 + (beta * e.altitude) ** 2 + speed_sd**2)
+            q_hat, q_var, q_bias = _blend(q_s, q_m, self._q_var, nav_sd**2, self._q_bias,
+                                          nav_sd)
+            heat_q = heat_m * math.sqrt(max(q_hat, 0.0) / q_m)
+            heat_q_var = 0.25 * q_var + speed_sd**2
+            heat_q_bias = math.hypot(0.5 * q_bias, speed_sd)
+            heat_hat, _, heat_bias = _blend(heat_s, heat_q, self._heat_var, heat_q_var,
+                                            self._heat_bias, heat_q_bias)
             out = (q_hat, q_bias, heat_hat, heat_bias)
         self._memo = (radius, energy, mass, out)
         return out

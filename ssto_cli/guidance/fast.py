@@ -190,7 +190,7 @@ class OutputModels:
         self._flown_axial: dict[int, Compiled] = {}
         self._forces: dict[int, Compiled] = {}
         self._last: dict[str, tuple[tuple, OutputDerivatives]] = {}
-        self._atmosphere_memo: tuple[float, float, dict[str, OutputDerivatives]] | None = None
+        self._atmosphere_memo: tuple[float, float, tuple[float, ...]] | None = None
 
     @cached_property
     def _atmosphere_outputs(self) -> Compiled:
@@ -276,6 +276,23 @@ class OutputModels:
         """Maximum air-breathing thrust of each engine mode at (V, r), N."""
         return list(self._max_thrusts.call(speed, radius))
 
+    def atmosphere(self, radius: float, energy: float) -> tuple[float, ...]:
+        """(q, q1, q2, Q, Q1, Q2) at (r, E), Eqs. (29)-(31).
+
+        One call, kept for the state: q and Q, and the air data's estimates, are asked at the
+        same state several times an update.
+        """
+        memo = self._atmosphere_memo
+        if memo is None or memo[0] != radius or memo[1] != energy:
+            memo = self._atmosphere_memo = (radius, energy,
+                                            self._atmosphere_outputs.call(radius, energy))
+        return memo[2]
+
+    def air_data(self, radius: float, energy: float, mass: float) -> tuple[float, float]:
+        """(q, Q) at the state (what an exact air-data system reads)."""
+        v = self.atmosphere(radius, energy)
+        return v[0], v[3]
+
     def evaluate(self, name: str, radius: float, energy: float, mass: float, mode: int = 0,
                  eta_ab: float = 1.0, eta_r: float = 0.0) -> OutputDerivatives:
         """h, dh/dr, d^2h/dr^2 of output ``name`` at frozen (E, m) (SI; load in g0).
@@ -283,15 +300,12 @@ class OutputModels:
         The last result of each output is kept: the supervisor and the fast law of one
         guidance update ask for the same output at the same state.
         """
-        if name == "dynamic_pressure" or name == "heating":
-            # q and Q come from one call, kept for the state (both are asked at a state)
-            memo = self._atmosphere_memo
-            if memo is None or memo[0] != radius or memo[1] != energy:
-                v = self._atmosphere_outputs.call(radius, energy)
-                memo = self._atmosphere_memo = (radius, energy, {
-                    "dynamic_pressure": OutputDerivatives(v[0], v[1], v[2]),
-                    "heating": OutputDerivatives(v[3], v[4], v[5])})
-            return memo[2][name]
+        if name == "dynamic_pressure":
+            v = self.atmosphere(radius, energy)
+            return OutputDerivatives(v[0], v[1], v[2])
+        if name == "heating":
+            v = self.atmosphere(radius, energy)
+            return OutputDerivatives(v[3], v[4], v[5])
         key = (radius, energy, mass, mode, eta_ab, eta_r)
         last = self._last.get(name)
         if last is not None and last[0] == key:

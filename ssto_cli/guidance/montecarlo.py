@@ -162,13 +162,14 @@ class CampaignSensors:
                      for name in d.measurement}
         self._first = True
         self.truth = (0.0, 0.0, 0.0, 0.0)
-        self._advance = [n.advance for n in self.noise.values()]
-        self._errors: dict[str, float] = {}
-        self._refresh()
-
-    def _refresh(self) -> None:
-        """The current errors, bias plus noise, kept until the next update."""
+        # (name, bias, the noise's advance) of the errors that move between updates
+        self._moving = [(name, self.bias[name], n.advance) for name, n in self.noise.items()
+                        if n.sigma > 0.0]
         self._errors = {name: self.bias[name] + n.value for name, n in self.noise.items()}
+        self._nav = (0.0, 0.0, 0.0)
+        self._navigation()
+
+    def _navigation(self) -> None:
         get = self._errors.get
         self._nav = (get("velocity", 0.0), get("flight_path_angle", 0.0), get("altitude", 0.0))
 
@@ -179,9 +180,10 @@ class CampaignSensors:
     def update(self, t: float, y: Sequence[float] | np.ndarray) -> None:
         """Advance every noise to this update and keep the true state."""
         if not self._first:
-            for advance in self._advance:
-                advance()
-            self._refresh()
+            errors = self._errors
+            for name, bias, advance in self._moving:
+                errors[name] = bias + advance()
+            self._navigation()
         self._first = False
         self.truth = (float(y[0]), float(y[1]), float(y[2]), float(y[3]))
 
@@ -198,18 +200,27 @@ class _MeasuredOutputs:
         self.base = base
         self.sensors = sensors
         self.model = base.model
-
         self._energy: tuple[tuple[float, float, float, float], float] | None = None
+
+    def _true_energy(self) -> float:
+        """The true state's energy (once per update: the truth is a new tuple each update)."""
+        truth = self.sensors.truth
+        memo = self._energy
+        if memo is None or memo[0] is not truth:
+            memo = self._energy = (truth, float(self.model.specific_energy(truth[0], truth[2])))
+        return memo[1]
 
     def evaluate(self, name: str, radius: float, energy: float, mass: float, mode: int = 0,
                  eta_ab: float = 1.0, eta_r: float = 0.0) -> OutputDerivatives:
-        truth = self.sensors.truth
-        v, _, r, m = truth
-        memo = self._energy  # the true state's energy, once per update
-        if memo is None or memo[0] is not truth:
-            memo = self._energy = (truth, float(self.model.specific_energy(v, r)))
-        d = self.base.evaluate(name, r, memo[1], m, mode, eta_ab, eta_r)
+        _, _, r, m = self.sensors.truth
+        d = self.base.evaluate(name, r, self._true_energy(), m, mode, eta_ab, eta_r)
         return OutputDerivatives(d.value * (1.0 + self.sensors.error(name)), d.h1, d.h2)
+
+    def air_data(self, radius: float, energy: float, mass: float) -> tuple[float, float]:
+        """(q, Q) as read: the flown vehicle's at the true state, times (1 + error)."""
+        v = self.base.atmosphere(self.sensors.truth[2], self._true_energy())
+        error = self.sensors.error
+        return v[0] * (1.0 + error("dynamic_pressure")), v[3] * (1.0 + error("heating"))
 
     def flown_axial_load(self, speed: float, radius: float, mass: float, alpha: float,
                          mode: int, eta_ab: float = 1.0, eta_r: float = 0.0) -> float:
