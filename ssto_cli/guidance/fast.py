@@ -116,7 +116,18 @@ def linearizing_lift(model: AscentModel, speed: float, gamma: float, radius: flo
     return mass / cg * bracket
 
 
-def pd_input(gains: ControllerGains, y: float, y_ref: float, h1: float, dr: float) -> float:
+class PDGains(NamedTuple):
+    """k_P and k_D of :class:`ControllerGains`, computed once.
+
+    A controller reads them at every update.
+    """
+
+    k_p: float
+    k_d: float
+
+
+def pd_input(gains: ControllerGains | PDGains, y: float, y_ref: float, h1: float, dr: float
+             ) -> float:
     """New input nu = k_P (y_ref - y) - k_P k_D y' with y' = h1 dr' (errata item 7)."""
     return gains.k_p * (y_ref - y) - gains.k_p * gains.k_d * h1 * dr
 
@@ -341,6 +352,10 @@ class FastController:
     output: str
     gains: ControllerGains
 
+    @cached_property
+    def _pd(self) -> PDGains:
+        return PDGains(self.gains.k_p, self.gains.k_d)
+
     def lift(self, outputs: OutputModels, speed: float, gamma: float, radius: float,
              mass: float, ref: SlowReference, y_ref: float, mode: int = 0, eta_ab: float = 1.0,
              eta_r: float = 0.0, measured: float | None = None
@@ -355,7 +370,7 @@ class FastController:
         d = outputs.evaluate(self.output, radius, energy, mass, mode, eta_ab, eta_r)
         dr = speed * math.sin(gamma) - ref.velocity * math.sin(ref.flight_path_angle)
         y = d.value if measured is None else measured
-        nu = pd_input(self.gains, y, y_ref, d.h1, dr)
+        nu = pd_input(self._pd, y, y_ref, d.h1, dr)
         return linearizing_lift(model, speed, gamma, radius, mass, ref, d.h1, d.h2, nu), d
 
 

@@ -17,6 +17,7 @@ import bisect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
@@ -226,9 +227,11 @@ def reduced_trajectory(
     return ReducedTrajectory(arrays, success, message, order)
 
 
-@dataclass(frozen=True)
-class SlowPoint:
-    """The slow control at one (E, m), for a guidance cycle."""
+class SlowPoint(NamedTuple):
+    """The slow control at one (E, m), for a guidance cycle.
+
+    A named tuple: one is made at every guidance update (cheaper than a frozen dataclass).
+    """
 
     altitude: float
     """r_s - R_E, m."""
