@@ -943,7 +943,8 @@ def montecarlo(
     seed: Annotated[int, typer.Option("--seed", min=0, metavar="S",
                                       help="Campaign seed: run k draws from (S, k).")] = 0,
     jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, max=256, metavar="N",
-                                      help="Worker processes.")] = 1,
+                                      help="Processes flying the runs: this one and N - 1 "
+                                           "workers.")] = 1,
     scheduler: Annotated[str | None, typer.Option(
         "--scheduler", metavar="ADDRESS",
         help="Fly the runs on this Dask distributed scheduler (tcp://host:8786).")] = None,

@@ -133,10 +133,22 @@ def test_zero_sigma_campaign_run_is_the_nominal_guided_flight(quick):
     assert f["saturation_time_s"] == nominal.flight.saturation_time_s
 
 
-def test_dispersed_runs_differ_and_their_inputs_do_not_depend_on_jobs(quick, tmp_path):
+def test_dispersed_runs_differ_and_their_inputs_do_not_depend_on_jobs(quick, tmp_path,
+                                                                     monkeypatch):
     ctx = _ctx(quick)
     serial = bm.run_campaign(ctx, 4, tmp_path / "serial")
+    here: list[int] = []
+    real = mc.run_batch
+
+    def in_parent(c, runs):
+        here.extend(runs)
+        return real(c, runs)
+
+    monkeypatch.setattr(bm.gm, "run_batch", in_parent)
     pooled = bm.run_campaign(ctx, 4, tmp_path / "pool", jobs=2)
+    # two jobs: one worker process, given the first two batches (of one run each) at once,
+    # and this process, which flies the others from the end of the queue while it starts
+    assert sorted(here) == [2, 3]
     for a, b in zip(serial, pooled, strict=True):
         assert a["inputs"] == b["inputs"]
         assert a["figures"]["fuel_to_mach21_kg"] == b["figures"]["fuel_to_mach21_kg"]

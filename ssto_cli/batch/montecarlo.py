@@ -198,16 +198,34 @@ def _worker_batch(runs: list[int]) -> list[dict[str, Any]]:
 
 def _local_pool(ctx: CampaignContext, batches: list[list[int]], jobs: int
                 ) -> Iterable[list[dict[str, Any]]]:
-    import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    """The batches on ``jobs - 1`` worker processes and in this process, ``jobs`` in all.
 
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
+    This process has the campaign's functions built already (the nominal flight) and flies
+    batches from the end of the queue while the workers start (a spawned worker imports the
+    package and builds its functions first: a few seconds) and take batches from the front,
+    two each at a time.
+    """
+    import multiprocessing
+    from collections import deque
+    from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+
+    queue = deque(batches)
+    workers = jobs - 1
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=_init_worker, initargs=(ctx,)) as pool:
-        pending = {pool.submit(_worker_batch, b) for b in batches}
+        pending: set[Future[list[dict[str, Any]]]] = set()
         try:
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            while queue or pending:
+                while queue and len(pending) < 2 * workers:
+                    pending.add(pool.submit(_worker_batch, queue.popleft()))
+                done = {f for f in pending if f.done()}
+                if not done and queue:
+                    yield gm.run_batch(ctx, queue.pop())
+                    continue
+                if not done:
+                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for f in done:
+                    pending.discard(f)
                     yield f.result()
         finally:
             for f in pending:
