@@ -9,15 +9,16 @@ The slow trajectory is built once (reported apart). Then:
   Dormand-Prince step, interleaved: the ratio;
 - ``--flights`` dispersed flights (runs 0, 1, ...) flown one after the other in this process:
   the median wall time of one flight (what a worker spends per run);
-- a campaign of ``--runs`` runs into a fresh directory, ``--repeat`` times each: first serial
-  (in this process) and on a local pool of 2 processes, interleaved; then a Dask LocalCluster
-  of 2 single-threaded worker processes is started and the campaign run on it ``--repeat``
-  times, and once more serially with the cluster up. Median wall times and the speed-ups over
-  serial, measured within the same run so that a shared machine's load affects them alike.
-  The serial campaign runs before the cluster starts: a LocalCluster's scheduler runs in this
-  process (its event loop thread takes the interpreter from the flights), so a serial
-  campaign beside it is slower than in a process of its own (the last line measures by how
-  much). The CPU time of this process is given beside each serial wall time.
+- a campaign of ``--runs`` runs into a fresh directory, ``--repeat`` times each: first
+  serial (in this process) and on 2 jobs of the local pool (``jobs=2``: this process and one
+  worker process), interleaved; then a Dask LocalCluster of 2 single-threaded worker
+  processes is started and the campaign run on it ``--repeat`` times, and once more serially
+  with the cluster up. Median wall times and the speed-ups over serial, measured within the
+  same run so that a shared machine's load affects them alike. The serial campaign runs
+  before the cluster starts: a LocalCluster's scheduler runs in this process (its event loop
+  thread takes the interpreter from the flights), so a serial campaign beside it is slower
+  than in a process of its own (the last line measures by how much). The CPU time of this
+  process is given beside each serial wall time.
 
 The load average (``os.getloadavg``) is printed before and after: on a loaded machine the
 absolute times are longer and the ratios are the figures to compare. ``--quiet`` prints the
