@@ -118,6 +118,18 @@ class _Kit:
         self.outputs = probe.outputs
         self.inverter = probe.inverter
 
+    def law(self, model: AscentModel, case: Case, flown: AscentModel) -> Guidance:
+        """A fresh guidance law for a run, on this process's compiled nominal outputs.
+
+        The air data's model outputs are the law's (one memo of q and Q per state: the
+        estimates and the fast law ask for them at the same navigation state).
+        """
+        law = Guidance(model, case, self.manifold, measurement_model=flown)
+        law.outputs, law.inverter = self.outputs, self.inverter
+        if law.airdata is not None:
+            law.airdata.outputs = self.outputs
+        return law
+
 
 _KITS: dict[str, _Kit] = {}
 
@@ -150,25 +162,35 @@ class CampaignSensors:
                      for name in d.measurement}
         self._first = True
         self.truth = (0.0, 0.0, 0.0, 0.0)
+        # (name, bias, the noise's advance) of the errors that move between updates
+        self._moving = [(name, self.bias[name], n.advance) for name, n in self.noise.items()
+                        if n.sigma > 0.0]
+        self._errors = {name: self.bias[name] + n.value for name, n in self.noise.items()}
+        self._nav = (0.0, 0.0, 0.0)
+        self._navigation()
+
+    def _navigation(self) -> None:
+        get = self._errors.get
+        self._nav = (get("velocity", 0.0), get("flight_path_angle", 0.0), get("altitude", 0.0))
 
     def error(self, name: str) -> float:
         """The current error of a measured output (relative) or a navigated state."""
-        if name not in self.noise:
-            return 0.0
-        return self.bias[name] + self.noise[name].value
+        return self._errors.get(name, 0.0)
 
     def update(self, t: float, y: Sequence[float] | np.ndarray) -> None:
         """Advance every noise to this update and keep the true state."""
         if not self._first:
-            for n in self.noise.values():
-                n.advance()
+            errors = self._errors
+            for name, bias, advance in self._moving:
+                errors[name] = bias + advance()
+            self._navigation()
         self._first = False
         self.truth = (float(y[0]), float(y[1]), float(y[2]), float(y[3]))
 
     def navigate(self, y: Sequence[float] | np.ndarray) -> tuple[float, float, float, float]:
         """The navigation state: the true one with the navigation errors."""
-        return (float(y[0]) + self.error("velocity"), float(y[1]) + self.error("flight_path_angle"),
-                float(y[2]) + self.error("altitude"), float(y[3]))
+        dv, dg, dh = self._nav
+        return (float(y[0]) + dv, float(y[1]) + dg, float(y[2]) + dh, float(y[3]))
 
 
 class _MeasuredOutputs:
@@ -178,13 +200,27 @@ class _MeasuredOutputs:
         self.base = base
         self.sensors = sensors
         self.model = base.model
+        self._energy: tuple[tuple[float, float, float, float], float] | None = None
+
+    def _true_energy(self) -> float:
+        """The true state's energy (once per update: the truth is a new tuple each update)."""
+        truth = self.sensors.truth
+        memo = self._energy
+        if memo is None or memo[0] is not truth:
+            memo = self._energy = (truth, float(self.model.specific_energy(truth[0], truth[2])))
+        return memo[1]
 
     def evaluate(self, name: str, radius: float, energy: float, mass: float, mode: int = 0,
                  eta_ab: float = 1.0, eta_r: float = 0.0) -> OutputDerivatives:
-        v, _, r, m = self.sensors.truth
-        e = float(self.model.specific_energy(v, r))
-        d = self.base.evaluate(name, r, e, m, mode, eta_ab, eta_r)
+        _, _, r, m = self.sensors.truth
+        d = self.base.evaluate(name, r, self._true_energy(), m, mode, eta_ab, eta_r)
         return OutputDerivatives(d.value * (1.0 + self.sensors.error(name)), d.h1, d.h2)
+
+    def air_data(self, radius: float, energy: float, mass: float) -> tuple[float, float]:
+        """(q, Q) as read: the flown vehicle's at the true state, times (1 + error)."""
+        v = self.base.atmosphere(self.sensors.truth[2], self._true_energy())
+        error = self.sensors.error
+        return v[0] * (1.0 + error("dynamic_pressure")), v[3] * (1.0 + error("heating"))
 
     def flown_axial_load(self, speed: float, radius: float, mass: float, alpha: float,
                          mode: int, eta_ab: float = 1.0, eta_r: float = 0.0) -> float:
@@ -220,8 +256,7 @@ def fly_run(ctx: CampaignContext, run: int) -> dict[str, Any]:
     scalars, profiles = d.draw(ctx.seed, run)
     flown = perturbed_model(dispersed_model(model, case.guidance.dispersion), scalars, profiles)
     case_k = _initial_case(case, scalars, model.g0)
-    law = Guidance(model, case_k, kit.manifold, measurement_model=flown)
-    law.outputs, law.inverter = kit.outputs, kit.inverter
+    law = kit.law(model, case_k, flown)
     sensors = None
     if any(not e.nominal for e in d.measurement.values()):
         sensors = CampaignSensors(d, scalars, case.guidance.update_period, ctx.seed, run, model)
@@ -346,8 +381,7 @@ def fly_nominal(ctx: CampaignContext) -> tuple[dict[str, float | None], dict[str
     kit = _kit(ctx)
     case, model = ctx.case, ctx.model
     flown = dispersed_model(model, case.guidance.dispersion)
-    law = Guidance(model, case, kit.manifold, measurement_model=flown)
-    law.outputs, law.inverter = kit.outputs, kit.inverter
+    law = kit.law(model, case, flown)
     if case.target.stop == "orbit":
         flight, arrays, cons, orbit_figures = _fly_to_orbit(ctx, kit, case, flown, law, None)
     else:
