@@ -1,11 +1,20 @@
 """Shared fixtures: the paper's case and its model, built once per test session."""
 
 import os
+import sys
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+
+# pytest rewrites the assertions of every test module at import and keeps the rewritten code
+# in tests/__pycache__, unless bytecode writing is off (PYTHONDONTWRITEBYTECODE, set on this
+# project's machine): then each run, and each xdist worker of a run, rewrites all of them
+# again, 1.3 s of CPU per process (3.5 s against 2.2 s for `pytest --collect-only`,
+# docs/benchmarks.md). The tests' rewritten modules are written whatever the environment says;
+# the test run's subprocesses (the `ssto` commands) still follow it.
+sys.dont_write_bytecode = False
 
 
 @pytest.fixture(scope="session")

@@ -83,7 +83,10 @@ def test_orbit_out_of_reach_exits_1_and_names_what_fails(tmp_path):
     d = yaml.safe_load(QUICK.read_text())
     d["vehicle"] = {"file": str(ROOT / "configs" / "vehicles" / "winged-cone.yaml")}
     d["target"]["orbit_altitude"] = "2000 nmi"
-    d["numerics"]["mesh_nodes"] = 12  # the failure and its diagnosis need no finer mesh
+    # the failure and its diagnosis need no finer mesh: on 8 nodes as on 12 every start ends
+    # Infeasible_Problem_Detected and the floorless solve puts 38,433 kg (38,180 kg on 12)
+    # into orbit, under the dry mass of 45,359 kg, in about half the wall time (under load)
+    d["numerics"]["mesh_nodes"] = 8
     case = tmp_path / "far.yaml"
     case.write_text(yaml.safe_dump(d))
     out = tmp_path / "far.h5"
@@ -96,7 +99,13 @@ def test_orbit_out_of_reach_exits_1_and_names_what_fails(tmp_path):
 
 
 def test_ascent_transcriptions_agree_on_the_quick_case(quick_result):
-    """The trapezoid, started from the Hermite-Simpson optimum of the CLI run, agrees with it."""
+    """The trapezoid, started from the Hermite-Simpson optimum of the CLI run, agrees with it.
+
+    On a fixed mesh of 40 nodes: the agreement of the two transcriptions is the point, the
+    mesh refinement has its own test (the quick case's). Measured: mass in orbit 2e-5 and fuel
+    to M 21 1.1e-3 apart (relative) on it, 4e-5 and 1.0e-3 with the case's refinement from 60
+    nodes (to 88 nodes in 260 IPOPT iterations, against 34 iterations on the fixed mesh).
+    """
     import dataclasses
 
     from ssto_cli.io.results import Series, trajectory_key_figures
@@ -109,7 +118,8 @@ def test_ascent_transcriptions_agree_on_the_quick_case(quick_result):
     case = load_case(QUICK).case
     assert case.numerics.transcription.startswith("hermite-simpson")
     tz_case = dataclasses.replace(
-        case, numerics=dataclasses.replace(case.numerics, transcription="trapezoid", mesh_nodes=60)
+        case, numerics=dataclasses.replace(case.numerics, transcription="trapezoid",
+                                           mesh_nodes=40, max_refinements=0)
     )
     arrays = {k: s_.values for k, s_ in hs.arrays.items()}
     tz = run_optimize(tz_case, guesses=warm_start_guesses(arrays, len(case.vehicle.engine.modes)))
