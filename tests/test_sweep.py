@@ -411,9 +411,11 @@ def test_sweep_on_a_dask_local_cluster(tmp_path):
 def test_unreachable_scheduler_is_bad_input(tmp_path):
     pytest.importorskip("distributed")
     path = sweep_file(tmp_path, REDUCE_TWO)
+    # the port refuses at once; Dask tries again until its connect timeout, which is all
+    # this test waits for (0.5 s: 4.6 s for the command against 7.7 s with 2 s, under load)
     res = ssto("sweep", str(path), "--out", str(tmp_path / "o"), "--scheduler",
                "tcp://127.0.0.1:9", env={**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT":
-                                         "2s"})
+                                         "0.5s"})
     assert res.returncode == 2
     assert "cannot connect to the Dask scheduler" in res.stderr
 
