@@ -275,8 +275,11 @@ def test_impossible_dynamic_pressure_is_a_range_error(q):
         altitude_for_dynamic_pressure(-1.0, 3.0)
 
 
-def test_density_and_speed_of_sound_in_one_call_are_the_two_methods_bit_for_bit():
+def test_density_and_speed_of_sound_in_one_call_are_the_two_methods_to_rounding():
     atm = standard_atmosphere()
-    z = np.random.default_rng(5).uniform(-5e3, 210e3, 400)
+    z = np.concatenate([np.random.default_rng(5).uniform(-5e3, 210e3, 400),
+                        atm.ln_density_spline.knots])
     rho, a = atm.density_and_speed_of_sound(z)
-    assert np.array_equal(rho, atm.density(z)) and np.array_equal(a, atm.speed_of_sound(z))
+    # rho = exp(ln rho): an error of a few ULPs of |ln rho| (up to about 30) in relative terms
+    np.testing.assert_allclose(rho, atm.density(z), rtol=1e-13, atol=0.0)
+    np.testing.assert_allclose(a, atm.speed_of_sound(z), rtol=1e-14, atol=0.0)

@@ -290,8 +290,9 @@ def test_deck_values_of_all_modes_at_once_are_max_thrust_and_isp(vehicle):
         thrust, isp = eng.deck_values(mach, h, *air)
         assert thrust.shape == isp.shape == (len(eng.modes), 500)
         for k in range(len(eng.modes)):
-            np.testing.assert_allclose(thrust[k], eng.max_thrust(mach, h, k), rtol=1e-13,
-                                       atol=1e-9)
+            ref = eng.max_thrust(mach, h, k)  # rounding of C_T near 0 times q: absolute
+            np.testing.assert_allclose(thrust[k], ref, rtol=1e-13,
+                                       atol=1e-13 * float(np.max(np.abs(ref))))
             np.testing.assert_allclose(isp[k], eng.specific_impulse(mach, h, k), rtol=1e-13)
 
 

@@ -336,28 +336,43 @@ def test_knots_off_a_uniform_grid_keep_the_bspline_node(wiggly):
     np.testing.assert_allclose(float(f(3.3)), wiggly(3.3), rtol=1e-12)
 
 
-def test_stacks_give_each_spline_alone_bit_for_bit(wiggly, surface):
-    """A stack's one evaluation equals each spline called alone, bit for bit, clamped, in
-    the flat fast path of the 2-D stack and in its broadcasting path."""
+def _close(a, b, ulps=64):
+    """a equals b to rounding: within ``ulps`` units in the last place of b's largest value
+    (of each spline's, for the values of a stack: b of shape (splines, ...))."""
+    scale = np.max(np.abs(b).reshape(b.shape[0], -1), axis=1) if b.ndim > 1 else np.abs(b).max()
+    scale = np.reshape(scale, (-1,) + (1,) * (b.ndim - 1)) if b.ndim > 1 else scale
+    return a.shape == b.shape and bool(np.all(np.abs(a - b) <= ulps * np.spacing(scale)))
+
+
+def test_stacks_give_each_spline_alone_to_rounding(wiggly, surface):
+    """A stack's one evaluation (the pieces' polynomials) equals each spline called alone to
+    rounding, clamped, at flat points, on and beyond the knots and in broadcasting."""
     rng = np.random.default_rng(7)
-    other = BSpline1D(wiggly.knots, wiggly.coeffs[::-1].copy(), wiggly.degree, wiggly.x_min,
-                      wiggly.x_max)
-    x = rng.uniform(wiggly.x_min - 1.0, wiggly.x_max + 1.0, 257)
+    other = BSpline1D(wiggly.knots, 1e3 * wiggly.coeffs[::-1].copy(), wiggly.degree,
+                      wiggly.x_min, wiggly.x_max)
+    x = np.concatenate([rng.uniform(wiggly.x_min - 1.0, wiggly.x_max + 1.0, 257),
+                        wiggly.knots])
     v = SplineStack1D([wiggly, other])(x)
-    assert v.shape == (2, 257)
-    assert np.array_equal(v[0], wiggly(x)) and np.array_equal(v[1], other(x))
-    twin = BSpline2D(surface.knots_x, surface.knots_y, 2.0 * surface.coeffs, surface.degree_x,
-                     surface.degree_y, surface.x_min, surface.x_max, surface.y_min,
-                     surface.y_max)
+    assert v.shape == (2, x.size)
+    assert _close(v, np.stack([wiggly(x), other(x)]))
+    assert not np.array_equal(v[1], v[0])
+    assert _close(SplineStack1D([wiggly])(x[:200].reshape(20, 10)),
+                  wiggly(x[:200].reshape(1, 20, 10)))
+    assert SplineStack1D([wiggly, other])(0.3).shape == (2,)
+    twin = BSpline2D(surface.knots_x, surface.knots_y, 2.0 * surface.coeffs ** 2,
+                     surface.degree_x, surface.degree_y, surface.x_min, surface.x_max,
+                     surface.y_min, surface.y_max)
     stack = SplineStack2D([surface, twin])
-    xs = rng.uniform(surface.x_min - 1.0, surface.x_max + 1.0, 200)
-    ys = rng.uniform(surface.y_min - 1.0, surface.y_max + 1.0, 200)
+    xs = np.concatenate([rng.uniform(surface.x_min - 1.0, surface.x_max + 1.0, 200),
+                         surface.knots_x])
+    ys = np.concatenate([rng.uniform(surface.y_min - 1.0, surface.y_max + 1.0, 200),
+                         surface.knots_y[:1].repeat(surface.knots_x.size)])
     flat = stack(xs, ys)
     grid = stack(xs[:20, None], ys[None, :10])
-    assert flat.shape == (2, 200) and grid.shape == (2, 20, 10)
+    assert flat.shape == (2, xs.size) and grid.shape == (2, 20, 10)
     for k, s in enumerate((surface, twin)):
-        assert np.array_equal(flat[k], s(xs, ys))
-        assert np.array_equal(grid[k], s(xs[:20, None], ys[None, :10]))
+        assert _close(flat[k], s(xs, ys))
+        assert _close(grid[k][None], s(xs[:20, None], ys[None, :10])[None])
     with pytest.raises(ValueError, match="share"):
         SplineStack1D([wiggly, BSpline1D(wiggly.knots, wiggly.coeffs, wiggly.degree,
                                          wiggly.x_min, 0.5 * (wiggly.x_min + wiggly.x_max))])
@@ -395,7 +410,7 @@ def test_numpy_evaluation_is_scipys_bit_for_bit(wiggly, order):
 @pytest.mark.parametrize("degree", [(3, 3), (1, 3), (3, 1), (2, 2)])
 def test_2d_numpy_evaluation_is_ndbsplines_bit_for_bit(degree):
     """Every partial of a 2-D spline, at arrays and at one point, equals scipy's NdBSpline of
-    scipy's derivative coefficients exactly; so does a stack."""
+    scipy's derivative coefficients exactly; a stack does to rounding."""
     from scipy.interpolate import NdBSpline
 
     s = _random_2d(degree)
@@ -423,28 +438,48 @@ def test_2d_numpy_evaluation_is_ndbsplines_bit_for_bit(degree):
                       s.y_max) for o in others]
     ref = NdBSpline((s.knots_x, s.knots_y), np.stack([t.coeffs for t in (s, *same)], axis=-1),
                     degree, extrapolate=False)(np.stack([xs, ys], axis=-1))
-    for through_scipy in (True, False):  # before scipy.interpolate is imported: numpy
-        stack = SplineStack2D([s, *same])
-        if not through_scipy:
-            stack._through_scipy = lambda: None
-        assert np.array_equal(stack(xs, ys), ref.T)
-        m = xs.size // 2 * 2
-        assert np.array_equal(stack(xs[:m].reshape(2, -1), ys[:m].reshape(2, -1)),
-                              np.moveaxis(ref[:m].reshape(2, -1, 3), -1, 0))
+    stack = SplineStack2D([s, *same])
+    assert _close(stack(xs, ys), ref.T)
+    m = xs.size // 2 * 2
+    assert _close(stack(xs[:m].reshape(2, -1), ys[:m].reshape(2, -1)),
+                  np.moveaxis(ref[:m].reshape(2, -1, 3), -1, 0))
 
 
-def test_1d_stack_in_numpy_and_through_scipy_bit_for_bit(wiggly):
-    other = BSpline1D(wiggly.knots, RNG.normal(size=wiggly.coeffs.size), wiggly.degree,
-                      wiggly.x_min, wiggly.x_max)
-    x = _inside_and_on_knots(wiggly.knots, wiggly.x_min - 1.0, wiggly.x_max + 1.0)
-    expected = np.stack([wiggly(x), other(x)])
-    for through_scipy in (True, False):
-        stack = SplineStack1D([wiggly, other])
-        if not through_scipy:
-            stack._through_scipy = lambda: None
-        assert np.array_equal(stack(x), expected)
-        m = x.size // 2 * 2
-        assert np.array_equal(stack(x[:m].reshape(2, -1)), expected[:, :m].reshape(2, 2, -1))
+@pytest.mark.parametrize("degree", [0, 1, 2, 3, 5])
+def test_1d_stack_is_scipys_bspline_to_rounding(degree):
+    """The 1-D stack's values equal scipy's BSpline with the stacked coefficients to
+    rounding, inside, on the knots (repeated ones included) and clamped beyond."""
+    t = np.concatenate([np.zeros(degree + 1), np.sort(RNG.uniform(0.0, 10.0, 11)),
+                        [4.0, 4.0], np.full(degree + 1, 10.0)])
+    t.sort()
+    n = t.size - degree - 1
+    c = RNG.normal(size=(n, 3)) * [1.0, 1e4, 1e-3]
+    splines = [BSpline1D(t, c[:, i], degree, 0.0, 10.0) for i in range(3)]
+    x = _inside_and_on_knots(t, -1.0, 11.0)
+    ref = BSpline(t, c, degree, extrapolate=False)(np.clip(x, 0.0, 10.0)).T
+    assert _close(SplineStack1D(splines)(x), ref)
+    m = x.size // 2 * 2
+    assert _close(SplineStack1D(splines)(x[:m].reshape(2, -1)), ref[:, :m].reshape(3, 2, -1))
+
+
+def test_pchip_is_scipys_pchip_interpolator():
+    """pchip_coefficients are scipy's PchipInterpolator's coefficients bit for bit: monotone
+    and oscillating data, flat runs, sign changes at the ends, two and three points."""
+    from scipy.interpolate import PchipInterpolator
+
+    from ssto_cli.numerics.spline import pchip_coefficients
+
+    x = np.sort(RNG.uniform(0.0, 5.0, 40))
+    cases = [(x, RNG.normal(size=40)), (x, np.cumsum(RNG.uniform(0.0, 1.0, 40))),
+             (np.arange(7.0), np.array([0.0, 1.0, 1.0, 2.0, 5.0, 5.0, 4.0])),
+             (np.arange(4.0), np.array([0.0, 3.0, 2.9, 0.0])),
+             (np.arange(4.0), np.array([0.0, 0.1, 3.0, 2.0])),
+             (np.array([0.0, 2.0]), np.array([1.0, -3.0])),
+             (np.array([0.0, 1.0, 3.0]), np.array([1.0, 0.0, 1.0]))]
+    for xx, yy in cases:
+        assert np.array_equal(pchip_coefficients(xx, yy), PchipInterpolator(xx, yy).c)
+    with pytest.raises(ValueError, match="increasing"):
+        pchip_coefficients([0.0, 1.0, 1.0], [0.0, 1.0, 2.0])
 
 
 def test_taylor_tables_are_scipys_derivatives_bit_for_bit(wiggly):
@@ -486,8 +521,9 @@ def test_fits_are_kept_on_disk_and_read_back_unchanged(tmp_path, monkeypatch):
 
 
 def test_a_loaded_case_needs_no_scipy_interpolate_once_its_fits_are_kept(tmp_path):
-    """The start-up of a command: the case loaded, its model built and evaluated, without
-    importing scipy.interpolate when the fits are in the cache (a fresh process each)."""
+    """The start-up of a command: the case loaded, the reduced-order module imported, the
+    model built and evaluated, without importing scipy.interpolate when the fits are in the
+    cache (a fresh process each)."""
     import os
     import subprocess
     import sys
@@ -495,6 +531,7 @@ def test_a_loaded_case_needs_no_scipy_interpolate_once_its_fits_are_kept(tmp_pat
 
     code = ("import sys; from ssto_cli.io.cases import load_case; "
             "c = load_case('configs/paper-qaQ.yaml'); "
+            "import ssto_cli.reduced.reduce; "
             "from ssto_cli.model.atmosphere import standard_atmosphere as s; "
             "print(s().density(3.0e4), 'scipy.interpolate' in sys.modules)")
     root = Path(__file__).resolve().parents[1]

@@ -479,9 +479,9 @@ class SmoothAtmosphere:
     def density_and_speed_of_sound(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`density` and :meth:`speed_of_sound` at numpy altitudes ``z``, in one call.
 
-        The two splines share their knots, so one evaluation of the B-spline basis serves
-        both (:class:`~ssto_cli.numerics.spline.SplineStack1D`): the same values bit for bit
-        as the two methods, at about half the cost of calling them in turn.
+        The two splines share their knots, so one look-up of their piecewise-polynomial
+        form serves both (:class:`~ssto_cli.numerics.spline.SplineStack1D`): the values of
+        the two methods to rounding.
         """
         stack = _AIR_STACKS.get(self)
         if stack is None:

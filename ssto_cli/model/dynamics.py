@@ -123,9 +123,9 @@ class AscentModel:
     def flight_condition(self, speed: Any, radius: Any) -> FlightCondition:
         """Altitude, density, speed of sound, Mach number and dynamic pressure (Eq. 5)."""
         h = radius - self.earth_radius
-        # numpy: one spline evaluation for both, the same values. Looked up on the class: a
-        # wrapper that delegates its other attributes (a dispersed atmosphere) must not
-        # reach its base's joint look-up past its own density.
+        # numpy: one spline look-up for both, the same values to rounding. Looked up on the
+        # class: a wrapper that delegates its other attributes (a dispersed atmosphere) must
+        # not reach its base's joint look-up past its own density.
         if (isinstance(h, np.ndarray) and h.ndim == 1
                 and hasattr(type(self.atmosphere), "density_and_speed_of_sound")):
             rho, a = self.atmosphere.density_and_speed_of_sound(h)

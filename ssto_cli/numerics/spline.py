@@ -3,7 +3,8 @@
 A spline is held as its knot vector(s), coefficients and degree(s). Numeric arguments (floats,
 numpy arrays) are evaluated in numpy (or on Python floats for one point) by the arithmetic of
 ``scipy.interpolate``'s ``BSpline`` and ``NdBSpline``, to their values bit for bit, and the
-stacks (:class:`SplineStack1D`, :class:`SplineStack2D`) by scipy itself; CasADi arguments
+stacks (:class:`SplineStack1D`, :class:`SplineStack2D`) in piecewise-polynomial form, to
+rounding; CasADi arguments
 (``SX``, ``MX``, ``DM``) with the native ``casadi.bspline`` node. Both read the same arrays, so
 the optimizer and the simulator see the same function, and derivatives
 (:meth:`BSpline1D.derivative`, :meth:`BSpline2D.partial`) are splines built from the same
@@ -68,7 +69,6 @@ import bisect
 import hashlib
 import math
 import os
-import sys
 import tempfile
 import threading
 import zipfile
@@ -91,7 +91,7 @@ if TYPE_CHECKING:
     from scipy.interpolate import BSpline
 
 __all__ = ["BSpline1D", "BSpline2D", "SplineStack1D", "SplineStack2D", "local_forms",
-           "share_cells"]
+           "pchip_coefficients", "share_cells"]
 
 # Derived objects rebuilt on demand (CasADi functions and Python lists are not pickled).
 _CACHE_KEYS = ("_casadi_function", "_casadi_local", "_lists")
@@ -200,7 +200,6 @@ def _differentiate(t: np.ndarray, c: np.ndarray, k: int, n: int
 # process whose splines were fitted before does not import scipy.interpolate to build them.
 
 _FIT_FORMAT = "spline-fit-1"
-_SCIPY_INTERPOLATE = "scipy.interpolate"
 
 
 def _fit_directory() -> Path | None:
@@ -981,16 +980,53 @@ class BSpline2D:
         )
 
 
+def _pieces(t: np.ndarray, k: int, lo: float, hi: float
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(inner, middles, breaks) of the pieces covering [lo, hi]: the pieces are the knot
+    intervals of the base interval that meet [lo, hi]; ``breaks`` are their ends, ``inner``
+    the breaks strictly between lo and hi (the point x lies in piece
+    ``searchsorted(inner, x, side="right")``: on a break, the piece to its right)."""
+    breaks = np.unique(t[k:t.size - k])
+    first = max(int(np.searchsorted(breaks, lo, side="right")) - 1, 0)
+    last = min(int(np.searchsorted(breaks, hi, side="left")), breaks.size - 1)
+    breaks = breaks[first:last + 1]
+    return breaks[1:-1].copy(), 0.5 * (breaks[:-1] + breaks[1:]), breaks
+
+
+# The stacks' calls are many and small (a hundred or so points each in the slow control's
+# searches), so that numpy's per-call overhead, not its arithmetic, sets their cost: a call
+# is the fewest numpy calls that do the work (np.minimum / np.maximum rather than np.clip,
+# np.take rather than fancy indexing), and the polynomials are summed by one contraction of
+# each point's powers of its offsets with its gathered coefficients (np.einsum in 1-D,
+# np.matmul over the points in 2-D, the faster of the two in benchmarks/stack_eval_bench.py),
+# not Horner's rule's 2k array operations. The offsets are at most half a knot interval,
+# from the interval's middle; the values agree with the B-splines' to a few units in the
+# last place (tests/test_spline.py, and the benchmark's figure).
+
+
+def _powers(d: np.ndarray, k: int) -> np.ndarray:
+    """(points, k + 1): d^k, ..., d, 1 of each point's offset d."""
+    p = np.empty((d.size, k + 1))
+    p[:, k] = 1.0
+    if k:
+        p[:, k - 1] = d
+    for i in range(k - 2, -1, -1):
+        np.multiply(p[:, i + 1], d, out=p[:, i])
+    return p
+
+
 class SplineStack1D:
     """Several :class:`BSpline1D` on the same knots and range, evaluated in one call (numpy).
 
-    One evaluation of the B-spline basis serves every spline (scipy's ``BSpline`` with
-    vector-valued coefficients): the values are those of each spline called alone, bit for
-    bit (the same basis values and the same sum, per coefficient column). The stacks serve the
-    slow control's searches, many points at a time, where scipy's compiled evaluation is
-    faster than numpy's: once ``scipy.interpolate`` is imported in the process (the slow
-    control's table imports it) they evaluate through it, before that in numpy (the same
-    values), so that a command that needs none of it does not import it for a few calls.
+    The stacks serve the slow control's searches, many points at a time. Each spline is held
+    in its piecewise-polynomial form: on each knot interval, the Taylor coefficients
+    c_m = s^(m)(middle) / m! about the interval's middle (the derivative splines of
+    :meth:`BSpline1D.derivative` evaluated there), computed once. A call finds each point's
+    interval (one ``searchsorted``), gathers the coefficients of every spline there in one
+    look-up and sums them (the powers of the offset from the middle times the coefficients,
+    one matrix product): about ten numpy calls whatever the number of splines, and no import of ``scipy.interpolate`` (benchmarks/stack_eval_bench.py times it
+    against scipy's ``BSpline``). The values are each spline's alone to rounding (a few units
+    in the last place; tests/test_spline.py), not bit for bit.
 
     Parameters
     ----------
@@ -1005,34 +1041,39 @@ class SplineStack1D:
                     and (s.degree, s.x_min, s.x_max) == (s0.degree, s0.x_min, s0.x_max)):
                 raise ValueError("the splines of a stack must share knots, degree and range")
         self._first = s0
-        self._coeffs = np.stack([s.coeffs for s in splines], axis=-1)
-        self._scipy: Any = None
-
-    def _through_scipy(self) -> Any:
-        if self._scipy is None and _SCIPY_INTERPOLATE in sys.modules:
-            from scipy.interpolate import BSpline
-
-            self._scipy = BSpline(self._first.knots, self._coeffs, self._first.degree,
-                                  extrapolate=False)
-        return self._scipy
+        t, k = s0.knots, s0.degree
+        coeffs = self._coeffs = np.stack([s.coeffs for s in splines], axis=-1)
+        self._inner, self._middles, _ = _pieces(t, k, s0.x_min, s0.x_max)
+        # (pieces, k + 1, splines): the highest power first, in Horner's order
+        rows = []
+        with np.errstate(divide="ignore", invalid="ignore"):  # B-splines of empty support
+            for m in range(k, -1, -1):
+                tm, cm, km = _differentiate(t, coeffs, k, m)
+                rows.append(_evaluate_1d(tm, cm, km, self._middles) / math.factorial(m))
+        self._table = np.ascontiguousarray(np.stack(rows, axis=1))
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Values at the clamped points: an array (number of splines, *shape of x)."""
         s = self._first
-        xc = np.clip(np.asarray(x, dtype=float), s.x_min, s.x_max)
-        through = self._through_scipy()
-        values = (_evaluate_1d(s.knots, self._coeffs, s.degree, xc) if through is None
-                  else through(xc))
-        return values.T if xc.ndim == 1 else np.moveaxis(values, -1, 0)
+        xa = np.asarray(x, dtype=float)
+        xc = np.minimum(np.maximum(xa.reshape(-1), s.x_min), s.x_max)
+        j = np.searchsorted(self._inner, xc, side="right")
+        d = xc - np.take(self._middles, j)
+        g = np.take(self._table, j, axis=0)  # (points, k + 1, splines)
+        value = np.einsum("pk,pks->sp", _powers(d, s.degree), g)
+        return value if xa.ndim == 1 else value.reshape(value.shape[:1] + xa.shape)
 
 
 class SplineStack2D:
     """Several :class:`BSpline2D` on the same knots and range, evaluated in one call (numpy).
 
-    One evaluation of the B-spline basis serves every spline (scipy's ``NdBSpline`` with
-    vector-valued coefficients): the values are those of each spline called alone, bit for
-    bit. Like :class:`SplineStack1D` it evaluates through scipy once ``scipy.interpolate`` is
-    imported in the process, in numpy before.
+    Like :class:`SplineStack1D`, in piecewise-polynomial form: on each cell of the knot
+    intervals' tensor grid, the coefficients c_ab = d^(a+b) s / dx^a dy^b (middle) / (a! b!)
+    of (x - x_mid)^a (y - y_mid)^b, computed once from the partial-derivative splines
+    (:meth:`BSpline2D.partial`); a call gathers every spline's coefficients at each point's
+    cell in one look-up and sums them (the products of the powers of the offsets in x and y
+    times the coefficients, one matrix product). The values are each spline's alone to
+    rounding.
 
     Parameters
     ----------
@@ -1048,35 +1089,90 @@ class SplineStack2D:
                     == (s0.degree_x, s0.degree_y, s0.x_min, s0.x_max, s0.y_min, s0.y_max)):
                 raise ValueError("the splines of a stack must share knots, degrees and range")
         self._first = s0
-        self._coeffs = np.stack([s.coeffs for s in splines], axis=-1)
-        self._scipy: Any = None
-
-    def _through_scipy(self) -> Any:
-        if self._scipy is None and _SCIPY_INTERPOLATE in sys.modules:
-            from scipy.interpolate import NdBSpline
-
-            s0 = self._first
-            self._scipy = NdBSpline((s0.knots_x, s0.knots_y), self._coeffs,
-                                    (s0.degree_x, s0.degree_y), extrapolate=False)
-        return self._scipy
+        kx, ky = s0.degree_x, s0.degree_y
+        coeffs = self._coeffs = np.stack([s.coeffs for s in splines], axis=-1)  # (n_x, n_y, .)
+        self._ix, self._mx, _ = _pieces(s0.knots_x, kx, s0.x_min, s0.x_max)
+        self._iy, self._my, _ = _pieces(s0.knots_y, ky, s0.y_min, s0.y_max)
+        gx, gy = np.meshgrid(self._mx, self._my, indexing="ij")
+        table = np.empty((self._mx.size, self._my.size, kx + 1, ky + 1, len(splines)))
+        with np.errstate(divide="ignore", invalid="ignore"):  # B-splines of empty support
+            for a in range(kx + 1):
+                tx, ca_, kxa = _differentiate(s0.knots_x, coeffs, kx, a)
+                for b in range(ky + 1):
+                    ty, cb, kyb = _differentiate(s0.knots_y, np.swapaxes(ca_, 0, 1), ky, b)
+                    values = _evaluate_2d(tx, ty, np.swapaxes(cb, 0, 1), kxa, kyb, gx, gy)
+                    table[:, :, kx - a, ky - b] = values / (math.factorial(a) * math.factorial(b))
+        # (cells, (k_x + 1) (k_y + 1), splines), cell jx * (number along y) + jy, row
+        # a (k_y + 1) + b the coefficient of dx^(k_x - a) dy^(k_y - b)
+        self._table = table.reshape((-1, (kx + 1) * (ky + 1), len(splines)))
 
     def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Values at the clamped points: an array (number of splines, *broadcast shape)."""
         s = self._first
-        through = self._through_scipy()
-        if through is None:
-            xb, yb = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-            values = _evaluate_2d(s.knots_x, s.knots_y, self._coeffs, s.degree_x, s.degree_y,
-                                  np.clip(xb, s.x_min, s.x_max), np.clip(yb, s.y_min, s.y_max))
-            return values.T if xb.ndim == 1 else np.moveaxis(values, -1, 0)
-        if (isinstance(x, np.ndarray) and isinstance(y, np.ndarray) and x.ndim == 1
-                and x.shape == y.shape and x.dtype == y.dtype == np.float64):
-            # flat points (the slow control's grids): clamped straight into the point table
-            points = np.empty((x.size, 2))
-            np.clip(x, s.x_min, s.x_max, out=points[:, 0])
-            np.clip(y, s.y_min, s.y_max, out=points[:, 1])
-            return through(points).T
-        xb, yb = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-        points = np.stack([np.clip(xb, s.x_min, s.x_max), np.clip(yb, s.y_min, s.y_max)],
-                          axis=-1)
-        return np.moveaxis(through(points), -1, 0)
+        xa, ya = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        if xa.shape != ya.shape:
+            xa, ya = np.broadcast_arrays(xa, ya)
+        shape = xa.shape
+        xc = np.minimum(np.maximum(xa.reshape(-1), s.x_min), s.x_max)
+        yc = np.minimum(np.maximum(ya.reshape(-1), s.y_min), s.y_max)
+        jx = np.searchsorted(self._ix, xc, side="right")
+        jy = np.searchsorted(self._iy, yc, side="right")
+        dx = xc - np.take(self._mx, jx)
+        dy = yc - np.take(self._my, jy)
+        jx *= self._my.size
+        jx += jy
+        g = np.take(self._table, jx, axis=0)  # (points, (k_x + 1) (k_y + 1), splines)
+        u = np.multiply(_powers(dx, s.degree_x)[:, :, None], _powers(dy, s.degree_y)[:, None, :])
+        value = np.matmul(u.reshape(u.shape[0], 1, -1), g)[:, 0]
+        return value.T if len(shape) == 1 else value.T.reshape(value.shape[1:] + shape)
+
+
+def _pchip_end_slope(h0: np.ndarray, h1: np.ndarray, m0: np.ndarray, m1: np.ndarray
+                     ) -> np.ndarray:
+    """PCHIP's end derivative: the one-sided three-point estimate, made shape-preserving."""
+    d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+    zero = np.sign(d) != np.sign(m0)
+    three = ~zero & (np.sign(m0) != np.sign(m1)) & (np.abs(d) > 3.0 * np.abs(m0))
+    return np.where(zero, 0.0, np.where(three, 3.0 * m0, d))
+
+
+def pchip_coefficients(x: ArrayLike, y: ArrayLike) -> np.ndarray:
+    """Local power-basis coefficients (4, n - 1) of the PCHIP interpolant of y(x).
+
+    The monotone piecewise-cubic Hermite interpolant of Fritsch and Carlson, as scipy's
+    ``PchipInterpolator`` builds it, in the same arithmetic: with h_k = x_(k+1) - x_k and
+    slopes m_k, the derivative at an interior point is 0 where m_(k-1) and m_k differ in sign
+    or either is 0, else the weighted harmonic mean 1/d_k = (w1/m_(k-1) + w2/m_k)/(w1 + w2),
+    w1 = 2 h_k + h_(k-1), w2 = h_k + 2 h_(k-1); at the ends the one-sided three-point
+    estimate, set to 0 if its sign differs from the end slope's, to 3 m if the first two
+    slopes differ in sign and it exceeds 3 |m| (C. Moler, *Numerical Computing with MATLAB*,
+    sec. 3.6, ``pchiptx``); two points give the straight line. Row i of the result is the
+    coefficient of (x - x_k)^(3 - i) on [x_k, x_(k+1)] (scipy's ``PPoly.c``).
+
+    Sources: F. N. Fritsch and R. E. Carlson, "Monotone piecewise cubic interpolation",
+    SIAM J. Numer. Anal. 17 (1980) 238-246; F. N. Fritsch and J. Butland, "A method for
+    constructing local monotone piecewise cubic interpolants", SIAM J. Sci. Stat. Comput. 5
+    (1984) 300-304 (the weighted harmonic mean); scipy.interpolate ``PchipInterpolator``.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if x.ndim != 1 or x.size < 2 or y.shape != x.shape or np.any(np.diff(x) <= 0.0):
+        raise ValueError("PCHIP needs a strictly increasing x of at least 2 points and y alike")
+    h = x[1:] - x[:-1]
+    m = (y[1:] - y[:-1]) / h
+    if x.size == 2:
+        d = np.array([m[0], m[0]])
+    else:
+        sm = np.sign(m)
+        flat = (sm[1:] != sm[:-1]) | (m[1:] == 0.0) | (m[:-1] == 0.0)
+        w1 = 2.0 * h[1:] + h[:-1]
+        w2 = h[1:] + 2.0 * h[:-1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            whmean = (w1 / m[:-1] + w2 / m[1:]) / (w1 + w2)
+            inner = np.where(flat, 0.0, 1.0 / whmean)
+        d = np.concatenate([_pchip_end_slope(h[:1], h[1:2], m[:1], m[1:2]), inner,
+                            _pchip_end_slope(h[-1:], h[-2:-1], m[-1:], m[-2:-1])])
+    # the cubic Hermite piece of each interval (scipy's CubicHermiteSpline)
+    slope = np.diff(y) / h
+    t = (d[:-1] + d[1:] - 2.0 * slope) / h
+    return np.stack((t / h, (slope - d[:-1]) / h - t, d[:-1], y[:-1]))

@@ -19,10 +19,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 from ssto_cli.model.case import Case
 from ssto_cli.model.dynamics import AscentModel, Forces
+from ssto_cli.numerics.spline import pchip_coefficients
 from ssto_cli.reduced.slow import (
     SearchRequest,
     SlowControl,
@@ -281,7 +281,7 @@ class SlowManifold:
         self.sensitivity = a["altitude_mass_sensitivity"]
         # local power-basis coefficients (4, n - 1) of each PCHIP interpolant
         self._coef = {
-            name: PchipInterpolator(self.energy, values).c
+            name: pchip_coefficients(self.energy, values)
             for name, values in (("altitude", self.altitude), ("mass", self.mass),
                                  ("gamma", self.gamma), ("sensitivity", self.sensitivity))
         }
