@@ -982,10 +982,12 @@ class BSpline2D:
 
 def _pieces(t: np.ndarray, k: int, lo: float, hi: float
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(inner, middles, breaks) of the pieces covering [lo, hi]: the pieces are the knot
-    intervals of the base interval that meet [lo, hi]; ``breaks`` are their ends, ``inner``
-    the breaks strictly between lo and hi (the point x lies in piece
-    ``searchsorted(inner, x, side="right")``: on a break, the piece to its right)."""
+    """(inner, middles, breaks) of the pieces covering [lo, hi].
+
+    The pieces are the knot intervals of the base interval that meet [lo, hi]; ``breaks``
+    are their ends, ``inner`` the breaks strictly between lo and hi (the point x lies in piece
+    ``searchsorted(inner, x, side="right")``: on a break, the piece to its right).
+    """
     breaks = np.unique(t[k:t.size - k])
     first = max(int(np.searchsorted(breaks, lo, side="right")) - 1, 0)
     last = min(int(np.searchsorted(breaks, hi, side="left")), breaks.size - 1)
@@ -1024,9 +1026,10 @@ class SplineStack1D:
     :meth:`BSpline1D.derivative` evaluated there), computed once. A call finds each point's
     interval (one ``searchsorted``), gathers the coefficients of every spline there in one
     look-up and sums them (the powers of the offset from the middle times the coefficients,
-    one matrix product): about ten numpy calls whatever the number of splines, and no import of ``scipy.interpolate`` (benchmarks/stack_eval_bench.py times it
-    against scipy's ``BSpline``). The values are each spline's alone to rounding (a few units
-    in the last place; tests/test_spline.py), not bit for bit.
+    one contraction): about ten numpy calls whatever the number of splines, and no import
+    of ``scipy.interpolate`` (benchmarks/stack_eval_bench.py times it against scipy's
+    ``BSpline``). The values are each spline's alone to rounding (a few units in the last
+    place; tests/test_spline.py), not bit for bit.
 
     Parameters
     ----------
