@@ -116,7 +116,18 @@ def linearizing_lift(model: AscentModel, speed: float, gamma: float, radius: flo
     return mass / cg * bracket
 
 
-def pd_input(gains: ControllerGains, y: float, y_ref: float, h1: float, dr: float) -> float:
+class PDGains(NamedTuple):
+    """k_P and k_D of :class:`ControllerGains`, computed once.
+
+    A controller reads them at every update.
+    """
+
+    k_p: float
+    k_d: float
+
+
+def pd_input(gains: ControllerGains | PDGains, y: float, y_ref: float, h1: float, dr: float
+             ) -> float:
     """New input nu = k_P (y_ref - y) - k_P k_D y' with y' = h1 dr' (errata item 7)."""
     return gains.k_p * (y_ref - y) - gains.k_p * gains.k_d * h1 * dr
 
@@ -190,7 +201,7 @@ class OutputModels:
         self._flown_axial: dict[int, Compiled] = {}
         self._forces: dict[int, Compiled] = {}
         self._last: dict[str, tuple[tuple, OutputDerivatives]] = {}
-        self._atmosphere_memo: tuple[tuple[float, float], tuple[float, ...]] | None = None
+        self._atmosphere_memo: tuple[float, float, tuple[float, ...]] | None = None
 
     @cached_property
     def _atmosphere_outputs(self) -> Compiled:
@@ -276,6 +287,23 @@ class OutputModels:
         """Maximum air-breathing thrust of each engine mode at (V, r), N."""
         return list(self._max_thrusts.call(speed, radius))
 
+    def atmosphere(self, radius: float, energy: float) -> tuple[float, ...]:
+        """(q, q1, q2, Q, Q1, Q2) at (r, E), Eqs. (29)-(31).
+
+        One call, kept for the state: q and Q, and the air data's estimates, are asked at the
+        same state several times an update.
+        """
+        memo = self._atmosphere_memo
+        if memo is None or memo[0] != radius or memo[1] != energy:
+            memo = self._atmosphere_memo = (radius, energy,
+                                            self._atmosphere_outputs.call(radius, energy))
+        return memo[2]
+
+    def air_data(self, radius: float, energy: float, mass: float) -> tuple[float, float]:
+        """(q, Q) at the state (what an exact air-data system reads)."""
+        v = self.atmosphere(radius, energy)
+        return v[0], v[3]
+
     def evaluate(self, name: str, radius: float, energy: float, mass: float, mode: int = 0,
                  eta_ab: float = 1.0, eta_r: float = 0.0) -> OutputDerivatives:
         """h, dh/dr, d^2h/dr^2 of output ``name`` at frozen (E, m) (SI; load in g0).
@@ -283,6 +311,12 @@ class OutputModels:
         The last result of each output is kept: the supervisor and the fast law of one
         guidance update ask for the same output at the same state.
         """
+        if name == "dynamic_pressure":
+            v = self.atmosphere(radius, energy)
+            return OutputDerivatives(v[0], v[1], v[2])
+        if name == "heating":
+            v = self.atmosphere(radius, energy)
+            return OutputDerivatives(v[3], v[4], v[5])
         key = (radius, energy, mass, mode, eta_ab, eta_r)
         last = self._last.get(name)
         if last is not None and last[0] == key:
@@ -296,14 +330,7 @@ class OutputModels:
         if name == "altitude":
             return OutputDerivatives(radius - self.model.earth_radius, 1.0, 0.0)
         if name in ("dynamic_pressure", "heating"):
-            # q and Q come from one call (the last one kept: both are asked at a state)
-            memo = self._atmosphere_memo
-            if memo is None or memo[0] != (radius, energy):
-                memo = self._atmosphere_memo = ((radius, energy),
-                                                self._atmosphere_outputs.call(radius, energy))
-            v = memo[1]
-            j = 0 if name == "dynamic_pressure" else 3
-            return OutputDerivatives(v[j], v[j + 1], v[j + 2])
+            return self.evaluate(name, radius, energy, mass)
         if name == "axial_load":
             v = self._axial_function(mode).call(radius, energy, mass, eta_ab, eta_r)
             return OutputDerivatives(v[0], v[1], v[2])
@@ -325,6 +352,10 @@ class FastController:
     output: str
     gains: ControllerGains
 
+    @cached_property
+    def _pd(self) -> PDGains:
+        return PDGains(self.gains.k_p, self.gains.k_d)
+
     def lift(self, outputs: OutputModels, speed: float, gamma: float, radius: float,
              mass: float, ref: SlowReference, y_ref: float, mode: int = 0, eta_ab: float = 1.0,
              eta_r: float = 0.0, measured: float | None = None
@@ -339,7 +370,7 @@ class FastController:
         d = outputs.evaluate(self.output, radius, energy, mass, mode, eta_ab, eta_r)
         dr = speed * math.sin(gamma) - ref.velocity * math.sin(ref.flight_path_angle)
         y = d.value if measured is None else measured
-        nu = pd_input(self.gains, y, y_ref, d.h1, dr)
+        nu = pd_input(self._pd, y, y_ref, d.h1, dr)
         return linearizing_lift(model, speed, gamma, radius, mass, ref, d.h1, d.h2, nu), d
 
 
