@@ -4,24 +4,26 @@ Usage: python benchmarks/refine_passes_bench.py [--case configs/paper-qaQ.yaml]
                                                 [--carry 10 none] [--start-cache FILE]
                                                 [--derivatives compiled vm exact]
 
-Solves the case's first terminal-climb start (climb 1 deg, the best of the four on
-`paper-qaQ`) on the first mesh once, then, for each --carry value, the refinement from it as
-`ssto optimize` runs it (``ocp.solve`` with the case's tolerances, warm-started from that
-start on its mesh): ``carry_multipliers`` = the value (a multiple of the mesh tolerance) or
-``none``. Prints each pass (nodes, IPOPT iterations, mesh error, overshoot between nodes,
+Solves the case's first terminal-climb start (climb 1 deg, the best of the four on `paper-qaQ`)
+on the first mesh once, then, for each --carry value, the refinement from it as `ssto optimize`
+runs it (``ocp.solve`` with the case's tolerances and the passes' IPOPT options
+``REFINEMENT_IPOPT`` and ``REFINEMENT_WARM_IPOPT``, where the tree has them, warm-started from
+that start on its mesh): ``carry_multipliers`` = the value (a multiple of the mesh tolerance)
+or ``none``. Prints each pass (nodes, IPOPT iterations, mesh error, overshoot between nodes,
 CPU seconds so far) and for each run the passes, final nodes, iterations, CPU time of the
 refinement, objective, final time and fuel to M 21. With --start-cache the start's NLP point
-and multipliers are kept in FILE (.npz) and read back by later runs (IPOPT then accepts
-them in 0 iterations). With --derivatives, each carry value is run once per kind of
-derivatives: ``compiled`` (the default of ``ssto optimize``: the Hessian and Jacobian assembled
-from per-point ones compiled to machine code in the cache's directory of compiled
-functions), ``vm`` (assembled, the per-point functions in CasADi's virtual machine) and
-``exact`` (CasADi's own, the default here); each IPOPT solve then also prints its CPU seconds
-and IPOPT's ``t_proc`` of the Hessian, the Jacobian and the constraints. The start is solved
-with the first kind. The load average is printed before and after.
+and multipliers are kept in FILE (.npz) and read back by later runs (IPOPT then accepts them in
+0 iterations). With --derivatives, each carry value is run once per kind of derivatives:
+``compiled`` (the default of ``ssto optimize``: the Hessian and Jacobian assembled from
+per-point ones compiled to machine code in the cache's directory of compiled functions), ``vm``
+(assembled, the per-point functions in CasADi's virtual machine) and ``exact`` (CasADi's own,
+the default here); each IPOPT solve then also prints its CPU seconds and IPOPT's ``t_proc`` of
+the Hessian, the Jacobian and the constraints. The start is solved with the first kind. The
+load average is printed before and after.
 """
 
 import argparse
+import dataclasses
 import os
 import time
 from pathlib import Path
@@ -33,7 +35,7 @@ from ssto_cli.io.cases import load_case
 from ssto_cli.model.atmosphere import standard_atmosphere
 from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.ocp import refine
-from ssto_cli.optimal import ascent
+from ssto_cli.optimal import ascent, optimize
 from ssto_cli.optimal.optimize import initial_meshes, solver_options, verification_tolerances
 from ssto_cli.results.figures import trajectory_key_figures
 from ssto_cli.results.quantities import series
@@ -92,8 +94,13 @@ def main() -> None:
         return sol
 
     refine.solve_nlp = timed_solve_nlp
+    # the passes' own IPOPT options, as ssto optimize gives them (none in earlier trees)
+    refinement = getattr(optimize, "REFINEMENT_IPOPT", {})
+    warm = ({"warm_extra": optimize.REFINEMENT_WARM_IPOPT}
+            if hasattr(optimize, "REFINEMENT_WARM_IPOPT") else {})
     for kind, carry in [(k, c) for k in args.derivatives for c in args.carry]:
-        options = kinds[kind]
+        options = dataclasses.replace(kinds[kind], extra={**kinds[kind].extra, **refinement},
+                                      **warm)
         print(f"derivatives {kind}, carry {carry}:", flush=True)
         c0 = time.process_time()
 

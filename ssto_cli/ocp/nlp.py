@@ -164,6 +164,11 @@ class SolverOptions:
         ``"exact"``: CasADi's automatic Hessian of the Lagrangian; ``"assembled"``: the same
         exact Hessian assembled from per-point Hessians (:mod:`ssto_cli.ocp.hessian`) where
         the transcription allows it (separated Hermite-Simpson, trapezoid), else CasADi's.
+    warm_extra
+        Further IPOPT options of a warm-started solve (multipliers given, :func:`solve_nlp`),
+        over the warm start's own (bound pushes of 1e-9); ``{"mu_strategy": "monotone",
+        "mu_init": 1e-9}`` starts the barrier parameter near the tolerance, which IPOPT's
+        adaptive strategy does not (it ignores ``mu_init``).
     point_compiler
         With ``hessian="assembled"``: a function taking each per-point derivative function
         (a ``casadi.Function`` of one collocation point, the same for every mesh) and returning
@@ -179,6 +184,7 @@ class SolverOptions:
     map_threads: int = 1
     hessian: str = "exact"
     extra: dict[str, Any] = field(default_factory=dict)
+    warm_extra: dict[str, Any] = field(default_factory=dict)
     point_compiler: Callable[[ca.Function], ca.Function] | None = None
 
     def __post_init__(self) -> None:
@@ -565,7 +571,7 @@ def solve_nlp(
     """Solve a transcribed problem with IPOPT from the scaled point ``z0``.
 
     With ``lam_g0``/``lam_x0`` (multipliers of an earlier solve on the same mesh) IPOPT is
-    warm-started.
+    warm-started, with ``options.warm_extra`` over the warm start's options.
 
     Raises
     ------
@@ -583,6 +589,7 @@ def solve_nlp(
             warm_start_slack_bound_push=1e-9,
             mu_init=1e-6,
         )
+        ipopt.update(options.warm_extra)
         kwargs.update(lam_g0=lam_g0, lam_x0=lam_x0)
     if _STOP.is_set():
         raise SolveInterrupted("stop requested before the IPOPT solve")

@@ -31,6 +31,8 @@ __all__ = [
     "OptimizeOutcome",
     "check_initial_state",
     "PATH_TOLERANCE",
+    "REFINEMENT_IPOPT",
+    "REFINEMENT_WARM_IPOPT",
     "STATE_TOLERANCE",
     "initial_meshes",
     "nlp_point_groups",
@@ -148,6 +150,25 @@ def solver_options(case: Case, print_level: int = 0) -> ocp.SolverOptions:
         max_iterations=case.numerics.max_iterations, print_level=print_level,
         hessian="assembled", point_compiler=_point_compiler(native_directory()),
     )
+
+
+REFINEMENT_IPOPT = {"nlp_scaling_method": "none"}
+"""IPOPT options of the mesh passes (the refinement from the best start), beyond
+:func:`solver_options`: no gradient-based scaling of the NLP, whose variables and rows the
+transcription scales already by their nominal values (docs/models.md, "scaling"). IPOPT's
+default scaling divides the rows whose gradient exceeds 100 at the starting point; without
+it passes 2-4 of ``paper-qaQ`` took 75, 75 and 42 iterations instead of 98, 78 and 45, to
+the same optimum. The starts keep it: on the first mesh, from the marched guesses, it saves
+iterations (211 against 237 without; docs/benchmarks.md)."""
+
+REFINEMENT_WARM_IPOPT = {"mu_strategy": "monotone", "mu_init": 1e-9}
+"""IPOPT options of the warm-started mesh passes (``SolverOptions.warm_extra``): the barrier
+parameter started at 1e-9, near the tolerance that the carried point nearly meets, and
+lowered by the monotone strategy (the adaptive one ignores ``mu_init`` and starts from the
+point's complementarity, as far from an optimum). On ``paper-qaQ`` the warm passes took 14,
+35 and 5 IPOPT iterations instead of 20, 36, 9 and 28 (one pass fewer, fuel to M 21 -1.6e-5
+of itself); from 1e-8 as well, from 1e-6 or 1e-4 they drifted to another point of the
+nearly flat terminal arc (docs/benchmarks.md)."""
 
 
 def _diagnose_propellant(case: Case, meshes: list, options: ocp.SolverOptions) -> str:
@@ -422,6 +443,8 @@ def run_optimize(
     else:
         sol = solve(
             guesses if guesses is not None else ascent.initial_guess(ap),
+            options=dataclasses.replace(options, extra={**options.extra, **REFINEMENT_IPOPT},
+                                        warm_extra=REFINEMENT_WARM_IPOPT),
             meshes=meshes,
             max_refinements=case.numerics.max_refinements,
             warm=warm,
