@@ -12,10 +12,10 @@ Usage: python benchmarks/slow_parts_bench.py [--repeat 5] [--guide] [--search]
   by part: the imports and the case, the slow trajectory, the closed-loop flight, the result
   file.
 * With ``--search``: one slow-control search (as ``reduce_bench.py`` times it) by part: the
-  engine decks (their spline look-ups; the arithmetic after them is compiled with Eq. 21 for
-  the tabulated engine), the compiled objective, the flight conditions and the rest, with the points
-  each part evaluates per search; medians over ``--repeat`` rounds (wall time, or with
-  ``--cpu`` the process's CPU time, steadier under load).
+  compiled evaluation (atmosphere, engine decks and Eq. 21 in one C call per grid) and the
+  rest (the search's own numpy and Python), with the points evaluated per search; medians
+  over ``--repeat`` rounds (wall time, or with ``--cpu`` the process's CPU time, steadier
+  under load).
 
 Prints the load average before and after.
 """
@@ -80,14 +80,13 @@ def objective(repeat: int) -> None:
         return
     n = 496
     rng = np.random.default_rng(0)
-    # (M, q, V, rho, a, L_o, m, the decks' raw C_T and Isp or T_max_ab and Isp_ab,
-    # throttles, load limits: slow._INPUTS)
-    decks = ([rng.uniform(0.2, 1.5, n), rng.uniform(1000, 3000, n)] if slow._raw_decks(model)
-             is not None else [rng.uniform(1e5, 8e5, n), rng.uniform(1000, 3000, n)])
-    args = [rng.uniform(3, 20, n), rng.uniform(2e4, 9e4, n), rng.uniform(900, 6000, n),
-            rng.uniform(1e-3, 5e-2, n), rng.uniform(290, 310, n), rng.uniform(5e5, 1.2e6, n),
-            np.full(n, 1.2e5), *decks, np.ones(n), np.zeros(n), np.ones(n), np.ones(n),
-            np.ones(n), np.full(n, 3.0)]
+    # (h, E, m, throttles, mode, limits: slow._INPUTS) over the ascent's envelope
+    v = rng.uniform(900, 6000, n)
+    h = rng.uniform(1.2e4, 6e4, n)
+    energy = 0.5 * v**2 - model.mu / (model.earth_radius + h)
+    limits = [np.full(n, x) for x in slow._limits(case.constraints)[:, 0]]
+    args = [h, energy, np.full(n, 1.2e5), np.ones(n), np.zeros(n),
+            rng.integers(0, len(model.vehicle.engine.modes), n).astype(float), *limits]
     fns = {"virtual machine": Compiled(vm.map(n)), "machine code": Compiled(c.map(n))}
     per: dict[str, list[float]] = {k: [] for k in fns}
     for _ in range(repeat):
@@ -143,8 +142,8 @@ def guide() -> None:
 
 def search(repeat: int) -> None:
     """One slow-control search (the reduce_bench's: 20 points along the paper-qaQ ascent, 5
-    calls each) by part: the engine decks, the compiled objective, the flight conditions
-    (atmosphere), and the rest (the search's own numpy and Python)."""
+    calls each) by part: the compiled evaluation and the rest (the search's own numpy and
+    Python)."""
     import numpy as np
 
     from ssto_cli.io.cases import load_case
@@ -162,13 +161,7 @@ def search(repeat: int) -> None:
     parts: dict[str, float] = {}
     points: dict[str, int] = {}
 
-    engine = slow._raw_decks(model)
-    if engine is None:  # T_max_ab and Isp_ab in numpy
-        _timed(slow, "_deck_values", "engine decks", parts, (points, 2))
-    else:  # the raw spline values (their arithmetic is in the compiled objective)
-        _timed(type(engine), "raw_deck_values", "engine decks", parts, (points, 1))
-    _timed(Vectorized, "evaluate", "compiled objective", parts, (points, 1))
-    _timed(AscentModel, "flight_condition", "flight conditions", parts, (points, 1))
+    _timed(Vectorized, "evaluate", "compiled evaluation", parts, (points, 1))
     rounds: dict[str, list[float]] = {}
     calls = 5 * at.size
     for k in at:  # compiled and warm before the timing

@@ -27,15 +27,15 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from itertools import accumulate
-from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from ssto_cli.model.case import Constraints
-from ssto_cli.model.dynamics import LEVEL_FLIGHT_STEPS, AscentModel, FlightCondition
+from ssto_cli.model.dynamics import LEVEL_FLIGHT_STEPS, AscentModel
 from ssto_cli.model.vehicle.propulsion import propellant_mass_flow, total_thrust
 from ssto_cli.numerics.compiled import Vectorized
+from ssto_cli.numerics.spline import local_forms
 from ssto_cli.results.figures import ACTIVE_FRACTION
 
 __all__ = [
@@ -80,60 +80,63 @@ class SlowControl:
 
 
 _OUTPUTS = ("objective", "alpha", "axial_load", "normal_load", "reach", "lift", "drag",
-            "thrust", "mass_flow", "isp_ab", "feasible")
+            "thrust", "mass_flow", "isp_ab", "speed", "mach", "dynamic_pressure", "heating",
+            "feasible")
 """Rows of the compiled Eq. (21) evaluation, in order."""
 
 _FEASIBLE = _OUTPUTS.index("feasible")
 
-_INPUTS = ("M", "q", "V", "rho", "a", "L_o", "m", "D_1", "D_2", "eta_ab", "eta_r",
-           "axial_on", "axial_max", "normal_on", "normal_max")
-"""Inputs of the compiled Eq. (21) evaluation, in order: the first seven are the air's
-(:attr:`_Air.table`), then the decks' two values, the throttles and the load limits."""
+_INPUTS = ("h", "E", "m", "eta_ab", "eta_r", "mode", "q_on", "q_max", "heating_on",
+           "heating_max", "axial_on", "axial_max", "normal_on", "normal_max")
+"""Inputs of the compiled Eq. (21) evaluation, in order: the altitude, the slow state, the
+throttle setting (the mode as a float), then the limits (:data:`_LIMITS`)."""
 
-
-def _raw_decks(model: AscentModel) -> Any:
-    """The engine when the compiled Eq. (21) takes its decks' raw spline values, else None.
-
-    So for an engine with ``raw_deck_values`` and ``deck_from_raw`` (the
-    :class:`TabulatedEngine`) that flies in the model's atmosphere: the arithmetic from the
-    splines to T_max_ab and Isp_ab is then compiled with Eq. (21), the same operations.
-    """
-    engine = model.vehicle.engine
-    cls = type(engine)  # on the class: not through a wrapper that delegates (a dispersion)
-    raw = (hasattr(cls, "raw_deck_values") and hasattr(cls, "deck_from_raw")
-           and getattr(engine, "atmosphere", None) is model.atmosphere)
-    return engine if raw else None
+_LIMITS = ("dynamic_pressure", "heating", "axial_load", "normal_load")
+"""The limits of the compiled evaluation, each as two inputs: 1 or 0 for enabled or not, and
+its value."""
 
 _COMPILED: dict[int, tuple[AscentModel, Vectorized]] = {}
 
 
 def _compiled_objective(model: AscentModel) -> Vectorized:
-    """Eq. (21) at level flight from a flight condition and the engine's deck values.
+    """Eq. (21) in level flight at an altitude, a slow state and a throttle setting.
 
-    Inputs :data:`_INPUTS` (M, q, V, rho, a, L_o, m, D_1, D_2, eta_ab, eta_r and the load
+    Inputs :data:`_INPUTS` (h, E, m, eta_ab, eta_r, the mode's index as a float and the
     limits: 1 or 0 for a limit enabled or not, and its value), one value each per point;
-    rows :data:`_OUTPUTS`. With :func:`_raw_decks` D_1 and D_2 are the engine decks' raw C_T
-    and Isp spline values, turned into T_max_ab and Isp_ab by the engine's own
-    ``deck_from_raw`` (on rho and a); otherwise they are T_max_ab and Isp_ab themselves (rho
-    and a unused). The model's own expressions (Eq. 2 thrust and flow, the level-flight
-    solve, the aerodynamic forces, Eq. 6 loads), compiled once per model: the numpy part of a
-    grid is the spline look-ups (atmosphere, engine deck), one call each for the grid. The
-    last row, ``feasible``, is 1 where level flight is reached, J is finite, the propellant
-    flow positive and the enabled load limits hold (the q and heating limits are the
-    air's, :class:`_Air`), else 0.
+    rows :data:`_OUTPUTS`. The model's own expressions, compiled once per model: the speed
+    V(E, r) and the lift of level flight (Eq. 10b), the flight condition (the atmosphere's
+    splines), the heating (Eq. 7), the engine's T_max_ab and Isp_ab of the mode (its deck
+    splines and the arithmetic after them), Eq. 2 thrust and flow, the level-flight solve,
+    the aerodynamic forces and the Eq. 6 loads. The splines are written in their SX form
+    (:func:`ssto_cli.numerics.spline.local_forms`: the cell's polynomial, the values of the
+    numpy evaluation to rounding), so a grid is one C call with no numpy look-up. The last
+    row, ``feasible``, is 1 where the speed is real, level flight is reached, J is finite,
+    the propellant flow positive and the enabled limits hold, else 0.
     """
     key = id(model)
     hit = _COMPILED.get(key)
     if hit is not None and hit[0] is model:
         return hit[1]
     symbols = [ca.SX.sym(n) for n in _INPUTS]
-    (mach, q, v, rho, a, need, mass, d_1, d_2, eta_ab, eta_r,
-     axial_on, axial_max, normal_on, normal_max) = symbols
-    engine = _raw_decks(model)
-    t_max, isp = (d_1, d_2) if engine is None else engine.deck_from_raw(d_1, d_2, mach, rho, a)
+    h, energy, mass, eta_ab, eta_r, mode = symbols[:6]
+    limits = symbols[6:]
+    engine = model.vehicle.engine
     rocket = model.vehicle.rocket
     aero = model.vehicle.aero
-    fc = FlightCondition(0.0, 0.0, 0.0, mach, q)  # the forces need M and q only
+    with local_forms():
+        r = model.earth_radius + h
+        v2 = 2.0 * (energy + model.mu / r)
+        real = v2 > 0
+        v = ca.sqrt(ca.if_else(real, v2, 1.0))
+        # Eq. (10b) on that speed (model.level_flight_lift's arithmetic), 0 where unreal
+        need = ca.if_else(real, mass * (model.mu / r**2 - v**2 / r), 0.0)
+        fc = model.flight_condition(v, r)
+        heating = model.heating_from_density(fc.density, v)
+        t_max, isp = ca.SX(0.0), ca.SX(0.0)
+        for k in range(len(engine.modes)):
+            on = mode == k
+            t_max = ca.if_else(on, engine.max_thrust(fc.mach, fc.altitude, k), t_max)
+            isp = ca.if_else(on, engine.specific_impulse(fc.mach, fc.altitude, k), isp)
     thrust = total_thrust(eta_ab, t_max, eta_r, rocket.max_thrust)
     mdot = propellant_mass_flow(eta_ab, t_max, isp, eta_r, rocket.max_thrust,
                                 rocket.specific_impulse, model.g0)
@@ -144,12 +147,14 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     axial, normal = model.load_factors(thrust, lift, drag, alpha, mass)
     reach = ca.fabs(lift + thrust * ca.sin(alpha) - need) <= 1e-3 * ca.fabs(need) + 1.0
     # numpy's isfinite(J): |J| < inf is false for inf and NaN alike
-    feasible = ca.logic_and(ca.logic_and(reach, ca.fabs(j) < ca.inf), mdot > 0)
-    feasible = ca.logic_and(feasible, ca.logic_or(ca.logic_not(axial_on),
-                                                  ca.fabs(axial) <= axial_max))
-    feasible = ca.logic_and(feasible, ca.logic_or(ca.logic_not(normal_on),
-                                                  ca.fabs(normal) <= normal_max))
-    out = ca.vertcat(j, alpha, axial, normal, reach, lift, drag, thrust, mdot, isp, feasible)
+    feasible = ca.logic_and(ca.logic_and(ca.logic_and(real, reach), ca.fabs(j) < ca.inf),
+                            mdot > 0)
+    for (on, limit), value in zip(zip(limits[::2], limits[1::2], strict=True),
+                                  (fc.dynamic_pressure, heating, ca.fabs(axial),
+                                   ca.fabs(normal)), strict=True):
+        feasible = ca.logic_and(feasible, ca.logic_or(ca.logic_not(on), value <= limit))
+    out = ca.vertcat(j, alpha, axial, normal, reach, lift, drag, thrust, mdot, isp, v,
+                     fc.mach, fc.dynamic_pressure, heating, feasible)
     from ssto_cli.reduced.cache import native_directory  # (cache imports this module)
 
     fn = Vectorized.from_expressions("slow_objective", symbols, [out],
@@ -160,201 +165,78 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     return fn
 
 
-def _deck_values(model: AscentModel, fc: FlightCondition, at: np.ndarray | slice
-                 ) -> tuple[np.ndarray, np.ndarray]:
-    """T_max_ab and Isp_ab of every engine mode at the points ``at``: arrays (modes, points).
+_GRIDS: dict[tuple[tuple[float, float, int], ...], tuple[np.ndarray, np.ndarray]] = {}
 
-    A :class:`TabulatedEngine` gives them in one evaluation (``deck_values``), on the flight
-    condition's density and speed of sound when it flies in the model's atmosphere; any
-    other engine mode by mode.
+
+def _coarse_grid(grids: tuple[tuple[float, float, int], ...]) -> tuple[np.ndarray, np.ndarray]:
+    """The coarse grids ``(lowest, highest, samples)`` end to end, and each point's grid.
+
+    Each is ``numpy.linspace(lowest, highest, samples)``; kept (read-only), since the states
+    of a march share their altitude range.
     """
-    engine = model.vehicle.engine
-    mach, h = fc.mach[at], fc.altitude[at]
-    deck_values = getattr(engine, "deck_values", None)
-    if deck_values is None:
-        modes = range(len(engine.modes))
-        return (np.stack([engine.max_thrust(mach, h, k) for k in modes]),
-                np.stack([engine.specific_impulse(mach, h, k) for k in modes]))
-    same_air = getattr(engine, "atmosphere", None) is model.atmosphere
-    air = (fc.density[at], fc.speed_of_sound[at]) if same_air else ()
-    return deck_values(mach, h, *air)
-
-
-class _Grid:
-    """Altitudes ``h`` with what does not depend on the slow state.
-
-    r = R_E + h, mu/r, mu/r^2, and the atmosphere there (the flight condition's altitude
-    r - R_E, density and speed of sound, as :meth:`AscentModel.flight_condition` looks them
-    up).
-    """
-
-    def __init__(self, model: AscentModel, h: np.ndarray) -> None:
-        self.h = h
-        self.r = r = model.earth_radius + h
-        self.mu_r = model.mu / r
-        self.mu_r2 = model.mu / r**2
-        fc = model.flight_condition(np.ones_like(r), r)
-        self.altitude, self.density, self.speed_of_sound = (fc.altitude, fc.density,
-                                                            fc.speed_of_sound)
-        for kept in (h, self.r, self.mu_r, self.mu_r2, *fc[:3]):
-            kept.setflags(write=False)  # shared by the searches that use the grid
-
-
-_GRIDS: dict[tuple[int, tuple[tuple[float, float, int], ...]], tuple[AscentModel, _Grid]] = {}
-
-
-def _coarse_grid(model: AscentModel, grids: tuple[tuple[float, float, int], ...]) -> _Grid:
-    """The coarse grids ``(lowest, highest, samples)`` end to end, kept per model.
-
-    Each is ``numpy.linspace(lowest, highest, samples)``. The slow states of a march share
-    their altitude range, so their grids' atmosphere is looked up once.
-    """
-    key = (id(model), grids)
-    hit = _GRIDS.get(key)
-    if hit is not None and hit[0] is model:
-        return hit[1]
+    hit = _GRIDS.get(grids)
+    if hit is not None:
+        return hit
     h = np.concatenate([np.linspace(lo, hi, n) for lo, hi, n in grids])
+    owner = np.arange(len(grids)).repeat([n for _, _, n in grids])
+    for kept in (h, owner):
+        kept.setflags(write=False)
     if len(_GRIDS) >= 64:
         _GRIDS.clear()
-    grid = _GRIDS[key] = (model, _Grid(model, h))
-    return grid[1]
-
-
-class _Air:
-    """The slow states' flight at altitudes ``h``: what does not depend on the throttles.
-
-    The speed V(E, r), the lift of level flight (Eq. 10b), the flight condition and the
-    heating (numpy splines, one call for all points), and the engine's deck values of every
-    mode (one evaluation; the raw spline values with :func:`_raw_decks`, T_max_ab and Isp_ab
-    otherwise; rows 2 x modes, a column a point, zero where not evaluated) at the points
-    where the dynamic-pressure and heating limits hold (both known from the atmosphere
-    alone: elsewhere a point is infeasible whatever the engine does), or at every point with
-    ``every_point``. :attr:`columns` are the first seven inputs of the compiled Eq. (21)
-    (:data:`_INPUTS`) at every point. The settings of one slow state share it
-    (:class:`_Points` takes columns of it). ``grid`` is the altitudes' :class:`_Grid` when
-    it is kept (the coarse grids), else it is made here.
-    """
-
-    def __init__(self, model: AscentModel, constraints: Constraints, energy: np.ndarray,
-                 mass: np.ndarray, h: np.ndarray, every_point: bool = False,
-                 grid: _Grid | None = None) -> None:
-        if grid is None:
-            r = model.earth_radius + h
-            mu_r, mu_r2 = model.mu / r, model.mu / r**2
-        else:
-            r, mu_r, mu_r2 = grid.r, grid.mu_r, grid.mu_r2
-        v2 = 2.0 * (energy + mu_r)
-        real = v2 > 0
-        self.h = h
-        self.v = v = np.sqrt(np.where(real, v2, 1.0))
-        # Eq. (10b) on that speed (model.level_flight_lift's arithmetic), 0 where unreal
-        need = np.where(real, mass * (mu_r2 - v**2 / r), 0.0)
-        if grid is None:
-            self.fc = fc = model.flight_condition(v, r)
-        else:  # model.flight_condition's Mach number and dynamic pressure, on the grid's air
-            rho, a = grid.density, grid.speed_of_sound
-            self.fc = fc = FlightCondition(grid.altitude, rho, a, v / a, 0.5 * rho * v**2)
-        self.heating = model.heating_from_density(fc.density, v)
-        self.columns = (fc.mach, fc.dynamic_pressure, v, fc.density, fc.speed_of_sound, need,
-                        mass)
-        c = constraints
-        ok = real
-        if c.dynamic_pressure.enabled:
-            ok = ok & (fc.dynamic_pressure <= c.dynamic_pressure.limit)
-        if c.heating.enabled:
-            ok = ok & (self.heating <= c.heating.limit)
-        self.ok = ok
-        self.every_point = every_point
-        self.modes = len(model.vehicle.engine.modes)
-        engine = _raw_decks(model)
-        if every_point or ok.all():
-            self.decks = (np.concatenate(_deck_values(model, fc, slice(None))) if engine is None
-                          else engine.raw_deck_values(fc.mach, fc.altitude))
-            return
-        self.decks = np.zeros((2 * self.modes, h.size))
-        sel = ok.nonzero()[0]
-        if sel.size:
-            self.decks[:, sel] = (np.concatenate(_deck_values(model, fc, sel)) if engine is None
-                                  else engine.raw_deck_values(fc.mach[sel], fc.altitude[sel]))
+    _GRIDS[grids] = (h, owner)
+    return h, owner
 
 
 class _Points:
-    """Points with a throttle setting each: Eq. (21) and its feasibility there.
+    """Points (an altitude each) of searches: Eq. (21) and its feasibility there.
 
-    The points are columns ``row`` of an :class:`_Air` (all of them when ``row`` is None),
-    point i with the setting ``(eta_ab, eta_r, mode)[owner[i]]``.
-
-    The compiled :func:`_compiled_objective` is called once for all the points where the air
-    was evaluated, whatever searches and settings they belong to; its inputs written into
-    its buffers (:meth:`Vectorized.inputs`). The values at the points evaluated do not
-    depend on which others are. :attr:`objective` is J where the point is feasible, -inf
-    elsewhere; :attr:`ok` where it is feasible; :attr:`values` the outputs
-    (:data:`_OUTPUTS`) at the points evaluated, :attr:`evaluated` (in order).
+    Point i is at altitude ``h[i]`` of search ``owner[i]``, whose slow state and setting are
+    column ``owner[i]`` of ``searches`` (rows E, m, eta_ab, eta_r, mode). The compiled
+    :func:`_compiled_objective` is called once for all of them, whatever searches they
+    belong to, its inputs written into its buffers (:meth:`Vectorized.inputs`); the value at
+    a point does not depend on the others. :attr:`objective` is J where the point is
+    feasible, -inf elsewhere; :attr:`ok` where it is feasible; :attr:`values` the outputs
+    (:data:`_OUTPUTS`), a column a point.
     """
 
     PAD = 16
     """The compiled call takes a multiple of PAD points (one CasADi map per size)."""
 
-    def __init__(self, model: AscentModel, constraints: Constraints, air: _Air,
-                 row: np.ndarray | None, owner: np.ndarray, eta_ab: np.ndarray,
-                 eta_r: np.ndarray, mode: np.ndarray) -> None:
-        n = air.h.size if row is None else row.size
-        self.air, self.row = air, row
-        air_ok = air.ok if row is None else air.ok[row]
-        sel = np.arange(n) if air.every_point else air_ok.nonzero()[0]  # the points evaluated
-        self.evaluated = sel
-        self.objective = np.full(n, -np.inf)
-        if sel.size:
-            size = -(-sel.size // self.PAD) * self.PAD
-            pick = np.empty(size, int)  # the points evaluated, then padding (discarded)
-            pick[:sel.size] = sel
-            pick[sel.size:] = sel[0]
-            at = pick if row is None else row[pick]  # their columns of the air
-            fn = _compiled_objective(model)
-            x = fn.inputs(size)
-            for i, column in enumerate(air.columns):
-                x[i] = column[at]
-            o = owner[pick]
-            deck = mode[o] * air.h.size + at  # the mode's C_T (or T_max_ab) in air.decks
-            decks = air.decks.ravel()
-            x[7] = decks[deck]
-            x[8] = decks[deck + air.modes * air.h.size]
-            x[9] = eta_ab[o]
-            x[10] = eta_r[o]
-            c = constraints
-            x[11] = float(c.axial_load.enabled)
-            x[12] = c.axial_load.limit
-            x[13] = float(c.normal_load.enabled)
-            x[14] = c.normal_load.limit
-            self.values = values = fn.evaluate(size)[:, :sel.size]
-            # a feasible J is finite, so the feasible points are those above -inf
-            self.objective[sel] = np.where(values[_FEASIBLE] > 0.5, values[0], -np.inf)
+    def __init__(self, model: AscentModel, constraints: Constraints, h: np.ndarray,
+                 owner: np.ndarray, searches: np.ndarray) -> None:
+        n = h.size
+        self.h = h
+        size = -(-n // self.PAD) * self.PAD
+        fn = _compiled_objective(model)
+        x = fn.inputs(size)
+        x[0, :n] = h
+        x[1:6, :n] = searches[:, owner]
+        x[:6, n:] = x[:6, :1]  # padding (discarded)
+        x[6:] = _limits(constraints)
+        self.values = values = fn.evaluate(size)[:, :n]
+        # a feasible J is finite, so the feasible points are those above -inf
+        self.objective = np.where(values[_FEASIBLE] > 0.5, values[0], -np.inf)
         self.ok = self.objective > -np.inf
-        if air.every_point:
-            self.ok &= air_ok
 
     def column(self, name: str) -> np.ndarray:
-        """Output ``name`` of :data:`_OUTPUTS` at every point (0 where not evaluated)."""
-        out = np.zeros(self.objective.size)
-        if self.evaluated.size:
-            out[self.evaluated] = self.values[_OUTPUTS.index(name)]
-        return out
+        """Output ``name`` of :data:`_OUTPUTS` at every point."""
+        return self.values[_OUTPUTS.index(name)].copy()
 
     def flight_at(self, i: int) -> dict[str, float]:
-        """The flight at point ``i`` (:attr:`SlowControl.flight`, with the altitude).
-
-        The outputs, then the altitude, speed, Mach number, dynamic pressure and heating.
-        """
-        air = self.air
-        j = i if self.row is None else int(self.row[i])
-        at = int(np.searchsorted(self.evaluated, i))  # its column of the values
+        """The flight at point ``i`` (:attr:`SlowControl.flight`, with the altitude)."""
         flight = {key: float(v) for key, v in zip(_OUTPUTS[:_FEASIBLE],
-                                                   self.values[:_FEASIBLE, at], strict=True)}
-        flight.update(altitude=float(air.h[j]), speed=float(air.v[j]),
-                      mach=float(air.fc.mach[j]),
-                      dynamic_pressure=float(air.fc.dynamic_pressure[j]),
-                      heating=float(air.heating[j]))
+                                                   self.values[:_FEASIBLE, i], strict=True)}
+        flight["altitude"] = float(self.h[i])
         return flight
+
+
+def _limits(constraints: Constraints) -> np.ndarray:
+    """The limits' inputs of the compiled evaluation (:data:`_LIMITS`), a column."""
+    out = []
+    for name in _LIMITS:
+        c = getattr(constraints, name)
+        out += [float(c.enabled), float(c.limit)]
+    return np.array(out)[:, None]
 
 
 def objective_grid(
@@ -377,11 +259,11 @@ def objective_grid(
         alpha range.
     """
     h = np.asarray(h, float)
-    full = np.ones_like(h)
-    air = _Air(model, constraints, energy * full, mass * full, h, every_point=True)
-    p = _Points(model, constraints, air, None, np.zeros(h.shape, int), np.array([eta_ab]),
-                np.array([eta_r]), np.array([int(mode)]))
-    return p.column("objective"), p.column("alpha"), p.ok
+    flat = h.ravel()
+    p = _Points(model, constraints, flat, np.zeros(flat.shape, int),
+                np.array([[energy], [mass], [eta_ab], [eta_r], [float(mode)]]))
+    return (p.column("objective").reshape(h.shape), p.column("alpha").reshape(h.shape),
+            p.ok.reshape(h.shape))
 
 
 def _candidates(n_modes: int) -> list[tuple[float, float, int]]:
@@ -440,52 +322,29 @@ class _Search:
     setting: tuple[float, float, int]
 
 
-def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[_Search],
-                   airs: dict[tuple, _Air] | None = None) -> list[SlowControl | None]:
+def _best_on_grids(model: AscentModel, constraints: Constraints,
+                   searches: list[_Search]) -> list[SlowControl | None]:
     """Best altitude of each search: local maxima of its grid, each zoomed twice.
 
     Each search is the paper's: a coarse grid of ``samples`` altitudes over its bounds, the
     local maxima of the feasible samples (ends included, a limit often binds there), two
     zooms of 41 points around each (to ~0.5 m), the best of them (the first of equals). The
     searches are evaluated together: one call of the compiled Eq. (21) for all coarse grids,
-    one per zoom level for all maxima. ``airs`` keeps the coarse grids' air by their slow
-    states, for a later call on the same states (the rocket's settings after the
-    air-breather's).
+    one per zoom level for all maxima.
     """
     n = len(searches)
     if n == 0:
         return []
-    # per search: its bounds, throttles, mode and slow state (columns of one array)
-    par = np.array([(*s.bounds, *s.setting, s.energy, s.mass) for s in searches])
-    lo, hi, eta_ab, eta_r, _, energy, mass = par.T
-    mode = par[:, 4].astype(int)
-
-    # the coarse grids end to end; the settings of one slow state share its grid's air
-    states: dict[tuple[float, float, tuple[float, float], int], int] = {}
-    state = [states.setdefault((s.energy, s.mass, s.bounds, s.samples), len(states))
-             for s in searches]
-    keys = list(states)
-    sizes = [k[3] for k in keys]
-    air_key = tuple(keys)
-    air = None if airs is None else airs.get(air_key)
-    if air is None:
-        grid_of = _coarse_grid(model, tuple((*k[2], k[3]) for k in keys))
-        air = _Air(model, constraints, np.array([k[0] for k in keys]).repeat(sizes),
-                   np.array([k[1] for k in keys]).repeat(sizes), grid_of.h, grid=grid_of)
-        if airs is not None:
-            airs[air_key] = air
-    # the rows of the searches' grids in the air, each search's first and last
-    offset = list(accumulate(sizes, initial=0))
-    counts = [sizes[i] for i in state]
-    start = list(accumulate(counts, initial=0))
-    every = np.arange(offset[-1])
-    row = np.concatenate([every[offset[i]:offset[i + 1]] for i in state]) if n > 1 else every
-    grid = air.h[row]
-    owner_of = np.arange(n).repeat(counts)
-    coarse = _Points(model, constraints, air, row, owner_of, eta_ab, eta_r, mode)
+    # per search: its slow state and setting (rows E, m, eta_ab, eta_r, mode), its bounds
+    par = np.array([(s.energy, s.mass, *s.setting) for s in searches]).T
+    lowest = [s.bounds[0] for s in searches]
+    highest = [s.bounds[1] for s in searches]
+    grid, owner_of = _coarse_grid(tuple((*s.bounds, s.samples) for s in searches))
+    coarse = _Points(model, constraints, grid, owner_of, par)
     ok = coarse.ok
     jm = coarse.objective
     # each point against its neighbours within its search (the ends are maxima on that side)
+    start = list(accumulate((s.samples for s in searches), initial=0))
     first, last = np.zeros(jm.size, bool), np.zeros(jm.size, bool)
     first[start[:-1]] = True
     last[[k - 1 for k in start[1:]]] = True
@@ -500,7 +359,6 @@ def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[
     b = grid[idx + 1 - last[idx]].tolist()
     j_best = jm[idx].tolist()
     best_at = [(0, i) for i in idx.tolist()]
-    lowest, highest = lo.tolist(), hi.tolist()
     rounds = [coarse]
     rows = list(range(len(owner)))  # the maxima still zoomed
     for level in range(2):
@@ -509,12 +367,11 @@ def _best_on_grids(model: AscentModel, constraints: Constraints, searches: list[
         fine = _linspace_rows(np.array([a[r] for r in rows]), np.array([b[r] for r in rows]),
                               ZOOM_POINTS)
         z_owner = np.array([owner[r] for r in rows]).repeat(ZOOM_POINTS)
-        zoom_air = _Air(model, constraints, energy[z_owner], mass[z_owner], fine.ravel())
-        zoom = _Points(model, constraints, zoom_air, None, z_owner, eta_ab, eta_r, mode)
+        zoom = _Points(model, constraints, fine.ravel(), z_owner, par)
         rounds.append(zoom)
         # each bracket's best point (the first of equals), -inf where none is feasible
         at = np.arange(len(rows)) * ZOOM_POINTS + zoom.objective.reshape(fine.shape).argmax(1)
-        jk, fk = zoom.objective[at].tolist(), fine.ravel()[at].tolist()
+        jk, fk = zoom.objective[at].tolist(), zoom.h[at].tolist()
         kept = []
         for i, r in enumerate(rows):
             if jk[i] == -np.inf:
@@ -641,12 +498,10 @@ def search_slow_controls(model: AscentModel, constraints: Constraints,
         plans.append((first, [c for c in settings if c not in first],
                       _search_range(model, q.energy, q.altitude_range)))
 
-    airs: dict[tuple, _Air] = {}  # the coarse grids' air, shared by the two batches
-
     def run(tasks: list[tuple[int, tuple[float, float, int]]]) -> list[SlowControl | None]:
         return _best_on_grids(model, constraints, [
             _Search(requests[i].energy, requests[i].mass, plans[i][2], requests[i].samples, c)
-            for i, c in tasks], airs)
+            for i, c in tasks])
 
     best: list[SlowControl | None] = [None] * len(requests)
 
