@@ -11,7 +11,8 @@ one version then the other, the order swapped every round). Both feel the same l
 their ratio is steadier under load than two processes'. Prints the load average before and
 after, the median and least CPU time of one search per version over the rounds, their
 ratio, and whether the two gave the same slow controls (every field and the flight at the
-chosen point, bit for bit).
+chosen point, bit for bit; otherwise whether the settings and active limits are the same, and
+the largest relative difference of the numbers).
 """
 
 from __future__ import annotations
@@ -86,7 +87,17 @@ def main() -> None:
               f"rounds), least {1e3 * min(t):.3f} ms")
     print(f"ratio this / old: {med['this'] / med['old']:.3f} (medians), "
           f"{min(times['this']) / min(times['old']):.3f} (least)")
-    print("the same slow controls:", "yes" if found["old"] == found["this"] else "NO")
+    if found["old"] == found["this"]:
+        print("the same slow controls: yes, bit for bit")
+    else:  # the same settings and active limits, the numbers to within what?
+        same = all(a[2:5] + (a[6],) == b[2:5] + (b[6],) and [k for k, _ in a[7]] == [
+            k for k, _ in b[7]] for a, b in zip(found["old"], found["this"], strict=True))
+        worst = max(abs(x - y) / max(abs(x), abs(y), 1e-300)
+                    for a, b in zip(found["old"], found["this"], strict=True)
+                    for x, y in [(a[0], b[0]), (a[1], b[1]), (a[5], b[5])]
+                    + [(u, w) for (_, u), (_, w) in zip(a[7], b[7], strict=True)] if x != y)
+        print(f"the same slow controls: {'the same settings and limits' if same else 'NO'}, "
+              f"the numbers to {worst:.2g} relative (the largest difference)")
     print(f"load average after: {_load()}")
 
 

@@ -165,26 +165,69 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     return fn
 
 
-_GRIDS: dict[tuple[tuple[float, float, int], ...], tuple[np.ndarray, np.ndarray]] = {}
+class _Grid:
+    """Coarse grids end to end: the altitudes, each point's grid, and what depends on h alone.
+
+    ``h``, ``owner`` (the index of each point's grid), mu/r and the density there (the
+    model's atmosphere, numpy), read-only: :func:`_screened` uses them.
+    """
+
+    def __init__(self, model: AscentModel, grids: tuple[tuple[float, float, int], ...]) -> None:
+        self.h = h = np.concatenate([np.linspace(lo, hi, n) for lo, hi, n in grids])
+        self.owner = np.arange(len(grids)).repeat([n for _, _, n in grids])
+        r = model.earth_radius + h
+        self.mu_r = model.mu / r
+        self.density = model.flight_condition(np.ones_like(r), r).density
+        for kept in (self.h, self.owner, self.mu_r, self.density):
+            kept.setflags(write=False)
 
 
-def _coarse_grid(grids: tuple[tuple[float, float, int], ...]) -> tuple[np.ndarray, np.ndarray]:
-    """The coarse grids ``(lowest, highest, samples)`` end to end, and each point's grid.
+_GRIDS: dict[tuple[int, tuple[tuple[float, float, int], ...]], tuple[AscentModel, _Grid]] = {}
 
-    Each is ``numpy.linspace(lowest, highest, samples)``; kept (read-only), since the states
+
+def _coarse_grid(model: AscentModel, grids: tuple[tuple[float, float, int], ...]) -> _Grid:
+    """The coarse grids ``(lowest, highest, samples)`` end to end (:class:`_Grid`).
+
+    Each is ``numpy.linspace(lowest, highest, samples)``; kept per model, since the states
     of a march share their altitude range.
     """
-    hit = _GRIDS.get(grids)
-    if hit is not None:
-        return hit
-    h = np.concatenate([np.linspace(lo, hi, n) for lo, hi, n in grids])
-    owner = np.arange(len(grids)).repeat([n for _, _, n in grids])
-    for kept in (h, owner):
-        kept.setflags(write=False)
+    key = (id(model), grids)
+    hit = _GRIDS.get(key)
+    if hit is not None and hit[0] is model:
+        return hit[1]
     if len(_GRIDS) >= 64:
         _GRIDS.clear()
-    _GRIDS[grids] = (h, owner)
-    return h, owner
+    grid = _GRIDS[key] = (model, _Grid(model, grids))
+    return grid[1]
+
+
+SCREEN_MARGIN = 1e-9
+"""Relative margin of :func:`_screened`: far above the rounding by which its numpy values and
+the compiled function's differ (about 1e-15), so a point it drops is one the compiled function
+finds infeasible too."""
+
+
+def _screened(model: AscentModel, constraints: Constraints, grid: _Grid,
+              energy: np.ndarray) -> np.ndarray | None:
+    """The coarse points worth evaluating: q and Q within their limits (numpy), or None (all).
+
+    At fixed E both fall with altitude, from the density alone (q = rho V^2/2 and Eq. 7's
+    K sqrt(rho) V^3, V^2 = 2 (E + mu/r)): where either exceeds its limit by more than
+    :data:`SCREEN_MARGIN`, the point is infeasible whatever the throttles, so it is left out
+    of the compiled evaluation (its J is -inf). ``energy`` is each point's E.
+    """
+    q_on, heat_on = constraints.dynamic_pressure.enabled, constraints.heating.enabled
+    if not (q_on or heat_on):
+        return None
+    v2 = 2.0 * (energy + grid.mu_r)
+    keep = np.ones(v2.size, bool)
+    if q_on:
+        keep &= 0.5 * grid.density * v2 <= constraints.dynamic_pressure.limit * (
+            1.0 + SCREEN_MARGIN)
+    if heat_on:
+        keep &= model.heating_constant * np.sqrt(grid.density) * np.maximum(v2, 0.0) ** 1.5 <= (
+            constraints.heating.limit * (1.0 + SCREEN_MARGIN))
+    return keep.nonzero()[0]
 
 
 class _Points:
@@ -192,40 +235,55 @@ class _Points:
 
     Point i is at altitude ``h[i]`` of search ``owner[i]``, whose slow state and setting are
     column ``owner[i]`` of ``searches`` (rows E, m, eta_ab, eta_r, mode). The compiled
-    :func:`_compiled_objective` is called once for all of them, whatever searches they
-    belong to, its inputs written into its buffers (:meth:`Vectorized.inputs`); the value at
-    a point does not depend on the others. :attr:`objective` is J where the point is
-    feasible, -inf elsewhere; :attr:`ok` where it is feasible; :attr:`values` the outputs
-    (:data:`_OUTPUTS`), a column a point.
+    :func:`_compiled_objective` is called once for all of them (or for the points ``at``
+    only: the others infeasible), whatever searches they belong to, its inputs written into
+    its buffers (:meth:`Vectorized.inputs`); the value at a point does not depend on the
+    others. :attr:`objective` is J where the point is feasible, -inf elsewhere; :attr:`ok`
+    where it is feasible; :attr:`values` the outputs (:data:`_OUTPUTS`), a column a point
+    evaluated.
     """
 
-    PAD = 16
+    PAD = 8
     """The compiled call takes a multiple of PAD points (one CasADi map per size)."""
 
     def __init__(self, model: AscentModel, constraints: Constraints, h: np.ndarray,
-                 owner: np.ndarray, searches: np.ndarray) -> None:
+                 owner: np.ndarray, searches: np.ndarray, at: np.ndarray | None = None
+                 ) -> None:
+        self.h, self.at = h, at
+        if at is not None:
+            h, owner = h[at], owner[at]
         n = h.size
-        self.h = h
-        size = -(-n // self.PAD) * self.PAD
         fn = _compiled_objective(model)
+        size = max(-(-n // self.PAD) * self.PAD, self.PAD)
         x = fn.inputs(size)
         x[0, :n] = h
         x[1:6, :n] = searches[:, owner]
-        x[:6, n:] = x[:6, :1]  # padding (discarded)
+        x[:6, n:] = x[:6, :1] if n else 0.0  # padding (discarded)
         x[6:] = _limits(constraints)
         self.values = values = fn.evaluate(size)[:, :n]
         # a feasible J is finite, so the feasible points are those above -inf
-        self.objective = np.where(values[_FEASIBLE] > 0.5, values[0], -np.inf)
+        j = np.where(values[_FEASIBLE] > 0.5, values[0], -np.inf)
+        if at is None:
+            self.objective = j
+        else:
+            self.objective = np.full(self.h.size, -np.inf)
+            self.objective[at] = j
         self.ok = self.objective > -np.inf
 
     def column(self, name: str) -> np.ndarray:
-        """Output ``name`` of :data:`_OUTPUTS` at every point."""
-        return self.values[_OUTPUTS.index(name)].copy()
+        """Output ``name`` of :data:`_OUTPUTS` at every point (0 where not evaluated)."""
+        row = self.values[_OUTPUTS.index(name)]
+        if self.at is None:
+            return row.copy()
+        out = np.zeros(self.h.size)
+        out[self.at] = row
+        return out
 
     def flight_at(self, i: int) -> dict[str, float]:
         """The flight at point ``i`` (:attr:`SlowControl.flight`, with the altitude)."""
+        k = i if self.at is None else int(np.searchsorted(self.at, i))  # its column
         flight = {key: float(v) for key, v in zip(_OUTPUTS[:_FEASIBLE],
-                                                   self.values[:_FEASIBLE, i], strict=True)}
+                                                   self.values[:_FEASIBLE, k], strict=True)}
         flight["altitude"] = float(self.h[i])
         return flight
 
@@ -339,8 +397,10 @@ def _best_on_grids(model: AscentModel, constraints: Constraints,
     par = np.array([(s.energy, s.mass, *s.setting) for s in searches]).T
     lowest = [s.bounds[0] for s in searches]
     highest = [s.bounds[1] for s in searches]
-    grid, owner_of = _coarse_grid(tuple((*s.bounds, s.samples) for s in searches))
-    coarse = _Points(model, constraints, grid, owner_of, par)
+    coarse_grid = _coarse_grid(model, tuple((*s.bounds, s.samples) for s in searches))
+    grid, owner_of = coarse_grid.h, coarse_grid.owner
+    coarse = _Points(model, constraints, grid, owner_of, par,
+                     _screened(model, constraints, coarse_grid, par[0][owner_of]))
     ok = coarse.ok
     jm = coarse.objective
     # each point against its neighbours within its search (the ends are maxima on that side)
