@@ -298,6 +298,30 @@ def test_sx_form_equals_the_bspline_node_with_its_derivatives(on_grid, which):
             np.testing.assert_allclose(np.array(a), np.array(b), rtol=1e-11, atol=1e-11)
 
 
+@pytest.mark.parametrize("which", [0, 1])
+def test_sx_form_with_the_exact_look_up_is_the_sx_form(on_grid, which):
+    """The cell found by arithmetic (``exact_lookup``, the slow control's): the same values
+    bit for bit, in and beyond the range, on the cells' edges too."""
+    spline = on_grid[which]
+    args = [ca.SX.sym(f"a{i}") for i in range(1 if which == 0 else 2)]
+    with local_forms():
+        plain = ca.Function("f", args, [spline(*args)])
+    with local_forms(exact_lookup=True):
+        exact = ca.Function("f", args, [spline(*args)])
+    with local_forms():  # the plain form again after the block, which CasADi differentiates
+        value = spline(*args)
+        again = ca.Function("f", args, [value])
+    slope = ca.Function("d", args, [ca.jacobian(value, ca.vertcat(*args))])
+    assert np.isfinite(np.array(slope(*[0.5] * len(args)))).all()
+    lo = [spline.x_min] + ([spline.y_min] if which else [])
+    hi = [spline.x_max] + ([spline.y_max] if which else [])
+    points = [RNG.uniform(a - 0.5, b + 0.5, 300) for a, b in zip(lo, hi, strict=True)]
+    knots = np.unique(spline.knots if which == 0 else spline.knots_x)
+    points[0][:knots.size] = knots
+    for p in zip(*points, strict=True):
+        assert float(exact(*p)) == float(plain(*p)) == float(again(*p))
+
+
 def test_sx_form_has_one_look_up_per_grid_and_argument(on_grid):
     s1, s2a, s2b = on_grid
     share_cells(s2a, s2b)

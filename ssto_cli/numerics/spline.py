@@ -330,11 +330,14 @@ def _horner(coeffs: list[Any], s: Any) -> Any:
     return value
 
 
-def _cell_table(cells: tuple[int, ...], values: np.ndarray) -> ca.Function:
+def _cell_table(cells: tuple[int, ...], values: np.ndarray, exact: bool = False) -> ca.Function:
     """A CasADi function of the cell indices returning the ``values[j0, j1, ..., :]`` row.
 
     A piecewise-constant (degree-0) ``casadi.bspline`` on the integer grid, evaluated at the
     cell's middle; called from SX it is a call node whose argument is piecewise constant.
+    ``exact``: the cell found by arithmetic on the uniform grid (the node's ``lookup_mode``
+    "exact", the same cell) instead of CasADi's default, a scan of the grid below 100 cells
+    and a bisection above; CasADi cannot differentiate the node then.
     """
     js = [ca.MX.sym(f"j{d}") for d in range(len(cells))]
     m = values.shape[-1]
@@ -342,8 +345,9 @@ def _cell_table(cells: tuple[int, ...], values: np.ndarray) -> ca.Function:
     order = list(range(len(cells)))[::-1] + [len(cells)]
     flat = np.transpose(values, order).ravel()
     grid = [np.arange(n + 1, dtype=float).tolist() for n in cells]
+    opts = {"lookup_mode": ["exact"] * len(cells)} if exact else {}
     value = ca.bspline(ca.vertcat(*[j + 0.5 for j in js]), ca.DM(flat.tolist()), grid,
-                       [0] * len(cells), m, {})
+                       [0] * len(cells), m, opts)
     return ca.Function("spline_cells", js, [value], {"never_inline": True})
 
 
@@ -367,19 +371,25 @@ class _CellGroup:
 
     def __init__(self, splines: tuple[Any, ...]) -> None:
         self.splines = splines
-        self._table: tuple[ca.Function, list[int]] | None = None
+        self._tables: dict[bool, tuple[ca.Function, list[int]]] = {}
 
-    def table(self) -> tuple[ca.Function, list[int]]:
-        if self._table is None:
+    def table(self, exact: bool = False) -> tuple[ca.Function, list[int]]:
+        """The table and each spline's first column; ``exact`` as :func:`_cell_table`."""
+        held = self._tables.get(exact)
+        if held is None:
             parts = [s._taylor_table() for s in self.splines]
             firsts = np.cumsum([0] + [p.shape[-1] for p in parts[:-1]]).tolist()
             values = np.concatenate(parts, axis=-1)
             cells = tuple(n for _, n in self.splines[0]._cells())
-            self._table = (_cell_table(cells, values), firsts)
-        return self._table
+            held = self._tables[exact] = (_cell_table(cells, values, exact), firsts)
+        return held
 
     def __getstate__(self) -> dict[str, Any]:
-        return {"splines": self.splines, "_table": None}
+        return {"splines": self.splines, "_table": None}  # (the pickled form of before)
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.splines = state["splines"]
+        self._tables = {}
 
 
 def _table_of(spline: Any) -> tuple[ca.Function, int]:
@@ -388,7 +398,7 @@ def _table_of(spline: Any) -> tuple[ca.Function, int]:
     if group is None:
         group = _CellGroup((spline,))
         object.__setattr__(spline, "_cell_group", group)
-    table, firsts = group.table()
+    table, firsts = group.table(_LOCAL.exact)
     return table, firsts[next(i for i, s in enumerate(group.splines) if s is spline)]
 
 
@@ -430,6 +440,7 @@ def _call_symbolic(fn: ca.Function, *args: Any) -> Any:
 class _LocalForms(threading.local):
     def __init__(self) -> None:
         self.depth = 0
+        self.exact = False
         self.memo: dict[int, tuple[ca.Function, deque[tuple[tuple[Any, ...], Any]]]] = {}
 
 
@@ -437,7 +448,7 @@ _LOCAL = _LocalForms()
 
 
 @contextmanager
-def local_forms() -> Iterator[None]:
+def local_forms(exact_lookup: bool = False) -> Iterator[None]:
     """Within this block, splines called with CasADi arguments give their SX form.
 
     The SX form (module docstring) has no call of CasADi's ``bspline`` node: only a
@@ -446,12 +457,18 @@ def local_forms() -> Iterator[None]:
     Look-ups of one table at structurally equal arguments are one call (the last
     :data:`_MEMO` of each table are remembered). Outside the block the spline is the
     ``bspline`` call node. Re-entrant; per thread.
+
+    ``exact_lookup``: the tables find the cell by arithmetic (:func:`_cell_table`), for
+    expressions that are evaluated and not differentiated (the slow control's grids, where
+    it makes a point about a tenth cheaper): CasADi's derivative of such a look-up fails.
     """
     _LOCAL.depth += 1
+    exact, _LOCAL.exact = _LOCAL.exact, exact_lookup
     try:
         yield
     finally:
         _LOCAL.depth -= 1
+        _LOCAL.exact = exact
 
 
 def _local_active() -> bool:

@@ -123,7 +123,7 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     engine = model.vehicle.engine
     rocket = model.vehicle.rocket
     aero = model.vehicle.aero
-    with local_forms():
+    with local_forms(exact_lookup=True):  # evaluated, never differentiated
         r = model.earth_radius + h
         v2 = 2.0 * (energy + model.mu / r)
         real = v2 > 0
