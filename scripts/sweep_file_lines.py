@@ -6,7 +6,8 @@ The measure: the lines of the top-level definitions below (constants, models, va
 ``load_sweep``, the range expansion and their helpers, the command-options check included
 wherever it lives), blank lines, comment lines and docstrings (module, class, function and
 attribute docstrings) left out. Left out of every count: the machinery the sweep file shares
-with case files (the YAML reader, ``validation_problems``, the unit parser), the dataclasses
+with case files (the YAML reader, ``validation_problems``, the unit parser, the dump of a
+checked case that the digests take, ``io.digest.canonical_case``), the dataclasses
 the expansion returns (``Sweep``, ``SweepCase``, the same fields then and now) and the case
 naming by swept values (``swept_title``, ``_file_name``, issue 14 item 10, added after the
 hand-written version; the lines of the expansion that call them are counted).
@@ -40,9 +41,8 @@ VERSIONS: dict[str, tuple[str | None, dict[str, tuple[str, ...]]]] = {
     "now": (None, {
         "ssto_cli/batch/sweep.py": (
             "_RESERVED_OPTIONS", "_MAX_CASES", "_NUMBER", "_get", "_set", "_snake",
-            "CommandOptionsError", "OptionsChecker", "_in_unit_of", "_End", "SweepRange",
-            "_case_field", "_not_swept", "_CaseField", "_Values", "_Word", "SweepFile",
-            "load_sweep"),
+            "OptionsChecker", "_in_unit_of", "_End", "SweepRange", "_case_field", "_CaseField",
+            "_Values", "SweepFile", "load_sweep"),
         "ssto_cli/cli.py": ("_check_command_options",)}),
 }
 """Each version: its git revision (None: the working tree) and the definitions counted."""

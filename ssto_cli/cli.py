@@ -813,22 +813,16 @@ def _print_wide(table: RenderableType) -> None:
     print_wide(table)
 
 
-def _check_command_options(command: str, options: list[str]) -> None:
-    """A sweep's command and extra options, checked by this application's own parser."""
-    from ssto_cli.batch.sweep import CommandOptionsError
-
-    commands = getattr(typer.main.get_command(app), "commands", {})
-    cmd = commands.get(command)
-    if cmd is None:
-        raise CommandOptionsError("command", f"ssto {command} is not available in this version; "
-                                  f"expected one of {', '.join(sorted(commands))}")
+def _check_command_options(command: str, options: list[str]) -> str | None:
+    """Why this application's own parser refuses a sweep's extra options, or None."""
     try:
-        cmd.make_context(command, ["case.yaml", *options], resilient_parsing=False)
+        typer.main.get_command(app).commands[command].make_context(  # type: ignore[attr-defined]
+            command, ["case.yaml", *options], resilient_parsing=False)
     except Exception as exc:  # the parser's usage errors (Typer ships its own click)
         if not hasattr(exc, "format_message"):
             raise
-        raise CommandOptionsError("options", f"ssto {command} does not accept them: "
-                                  f"{exc.format_message()}") from None
+        return f"ssto {command} does not accept them: {exc.format_message()}"
+    return None
 
 
 @app.command(short_help="Run a base case over swept parameters, in parallel.")

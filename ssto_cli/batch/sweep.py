@@ -22,9 +22,9 @@ into another field after the parameters are set.
 
 The file is checked by the pydantic model :class:`SweepFile`: a parameter is a discriminated
 union of a list and a :class:`SweepRange` (expanded to its list as it is validated), the paths
-are walked through the case schema, a tie of a swept field is refused by the key's validator
-(``ssto schema --sweep`` prints its JSON Schema). What needs the base case or the command's
-parser (the options, a tie's source) is checked by :meth:`SweepFile.problems`. The number of
+are walked through the case schema (``ssto schema --sweep`` prints its JSON Schema). The
+options and the ties, which need the command's parser or the base case, are checked by
+:meth:`SweepFile.problems`; a missing base case is named by the case reader. The number of
 cases is counted before any is built (at most 10,000; range ends and steps finite), and values
 quoted in messages are shortened. Every expanded case is checked with the case schema and
 resolved (vehicle, initial altitude) before anything runs; a bad sweep file raises
@@ -73,13 +73,11 @@ import yaml
 from pydantic import (
     AfterValidator,
     BaseModel,
-    BeforeValidator,
     ConfigDict,
     Discriminator,
     Field,
     StrictBool,
     StrictInt,
-    StrictStr,
     Tag,
     ValidationError,
     ValidationInfo,
@@ -90,7 +88,7 @@ from pydantic import (
 
 from ssto_cli.batch.lock import sweep_lock
 from ssto_cli.io.cases import CaseError, parse_case_text, read_yaml_file
-from ssto_cli.io.digest import canonical_digest, case_digest, vehicle_digest
+from ssto_cli.io.digest import canonical_case, canonical_digest, case_digest
 from ssto_cli.io.outputs import remove_stale_temporaries, temporary_path
 from ssto_cli.io.schema import short_repr, validation_problems
 from ssto_cli.model.units import UnitError, magnitude_in
@@ -101,7 +99,6 @@ __all__ = [
     "STATUS_BY_EXIT_CODE",
     "CaseOutcome",
     "CaseTask",
-    "CommandOptionsError",
     "OptionsChecker",
     "Sweep",
     "SweepCase",
@@ -241,17 +238,9 @@ def _snake(shape: Sequence[int]) -> list[tuple[int, ...]]:
     return [(i, *s) for i in range(shape[0]) for s in (inner if i % 2 == 0 else inner[::-1])]
 
 
-class CommandOptionsError(ValueError):
-    """Raised by an options checker: ``field`` (``command`` or ``options``) and why."""
-
-    def __init__(self, field: str, message: str) -> None:
-        self.field = field
-        super().__init__(message)
-
-
-OptionsChecker = Callable[[str, list[str]], None]
-"""``check(command, options)``: raise :class:`CommandOptionsError` if the command does not
-exist or does not accept the options (the command line passes its own parser's check)."""
+OptionsChecker = Callable[[str, list[str]], str | None]
+"""``check(command, options)``: why the command does not accept the options, or None (the
+command line passes its own parser's check)."""
 
 
 # --- the sweep file as a pydantic model -----------------------------------------------------
@@ -334,24 +323,15 @@ def _case_field(dotted: str) -> str:
     from ssto_cli.io.schema import CaseConfig, _allowed_keys, _walk
 
     parts = tuple(dotted.split("."))
-    for k in range(len(parts)):
-        if _walk(CaseConfig, parts[:k + 1]) is None:
-            keys, where = _allowed_keys(CaseConfig, parts[:k]), ".".join(parts[:k])
-            raise ValueError(f"unknown path: no field {parts[k]!r} in {where or 'a case file'}; "
-                             f"expected one of {', '.join(keys)}" if keys else
-                             f"{where} has no fields below it")
-    if (model := _walk(CaseConfig, parts)[0]) is not None:
-        raise ValueError("names the vehicle section; sweep vehicle.file instead"
-                         if model.__name__ == "VehicleFile" else
-                         "names a section, not a field; expected one of "
-                         + ", ".join(f"{dotted}.{f}" for f in sorted(model.model_fields)))
+    for k in range(1, len(parts) + 1):
+        if (found := _walk(CaseConfig, parts[:k])) is None:
+            keys, where = _allowed_keys(CaseConfig, parts[:k - 1]), ".".join(parts[:k - 1])
+            raise ValueError(f"unknown path: no field {parts[k - 1]!r} in {where or 'a case file'}"
+                             + (f"; expected one of {', '.join(keys)}" if keys else ""))
+    if found[0] is not None:  # a model: its fields are the fields
+        raise ValueError("names a section, not a field; expected one of " + ", ".join(
+            f"{dotted}.{f}" for f in sorted(found[0].model_fields)))
     return dotted
-
-
-def _not_swept(target: str, info: ValidationInfo) -> str:
-    if target in info.data.get("parameters", ()):
-        raise ValueError("the field is also swept; expected either a parameter or a tie")
-    return target
 
 
 _CaseField = Annotated[str, AfterValidator(_case_field)]
@@ -366,30 +346,25 @@ _Values = Annotated[
 """A swept field's values: a list, or a range expanded to its list."""
 
 
-_Word = Annotated[StrictStr, BeforeValidator(
-    lambda o: str(o) if isinstance(o, int | float) and not isinstance(o, bool) else o),
-    WithJsonSchema({"type": ["string", "number"]})]
-"""An option word of the command line; a number is taken as its text."""
-
-
 class SweepFile(BaseModel):
     """A sweep file (YAML): a base case, the command to run and the swept fields.
 
     Each swept or tied path must name a field of a case file; ``combine: zip`` takes lists of
-    one length, ``product`` at most 10,000 cases (counted before any is made).
+    one length, ``product`` at most 10,000 cases (counted before any is made). A number
+    written as an option (``["--steps", 40]``) is taken as its text.
     """
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, coerce_numbers_to_str=True)
 
     name: str | None = Field(None, pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]{0,40}$", description=(
         "a name of at most 41 letters, digits, '.', '_' or '-', starting with a letter or digit"))
     description: str = ""
     base: str = Field(min_length=1, description="the base case file, relative to the sweep file")
     command: Literal["optimize", "reduce", "guide"]
-    options: list[_Word] = []
+    options: list[Annotated[str, WithJsonSchema({"type": ["string", "number"]})]] = []
     combine: Literal["product", "zip"] = "product"
     parameters: dict[_CaseField, _Values] = Field(min_length=1)
-    tie: dict[Annotated[_CaseField, AfterValidator(_not_swept)], _CaseField] = {}
+    tie: dict[_CaseField, _CaseField] = {}
     continuation: StrictBool = True
 
     @field_validator("parameters")
@@ -404,30 +379,22 @@ class SweepFile(BaseModel):
             raise ValueError(f"{math.prod(lengths)} cases; expected at most {_MAX_CASES}")
         return parameters
 
-    def grid(self) -> list[tuple[int, ...]]:
-        """Each case's index into every parameter's values (snake order for a product)."""
-        lengths = [len(v) for v in self.parameters.values()]  # type: ignore[arg-type]
-        if self.combine == "zip":
-            return [(i,) * len(lengths) for i in range(lengths[0])]
-        return _snake(lengths)
-
     def problems(self, base: dict[str, Any], check_options: OptionsChecker | None
                  ) -> list[tuple[str, str]]:
         """``(field, message)`` of what needs the base case or the command's parser to check."""
         problems = [("options", f"{o} is set by the sweep itself; expected only the command's "
                      "other options") for o in self.options if o.split("=", 1)[0] in
                     _RESERVED_OPTIONS]
-        try:
-            if check_options is not None and not problems:
-                check_options(self.command, list(self.options))
-        except CommandOptionsError as exc:
-            problems.append((exc.field, str(exc)))
-        for target, source in self.tie.items():  # (a tie of a swept field: _not_swept)
-            why = ("is itself tied; expected a parameter or a field of the base case"
-                   if source in self.tie else "is neither swept nor set in the base case"
-                   if source not in self.parameters and _get(base, source) is None else "")
-            if why:
-                problems.append((f"tie.{target}", f"its source {source} {why}"))
+        if not problems and check_options and (why := check_options(self.command,
+                                                                     list(self.options))):
+            problems.append(("options", why))
+        for target, source in self.tie.items():
+            why = ("the field is also swept; expected either a parameter or a tie"
+                   if target in self.parameters else f"its source {source} is itself tied; "
+                   "expected a parameter or a field of the base case" if source in self.tie
+                   else f"its source {source} is neither swept nor set in the base case"
+                   if source not in self.parameters and _get(base, source) is None else None)
+            problems += [(f"tie.{target}", why)] if why else []
         return problems
 
 
@@ -452,26 +419,25 @@ def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) ->
     except ValidationError as exc:
         raise CaseError(path, validation_problems(exc, SweepFile)) from None
     base = (path.parent / spec.base).resolve()
-    if not base.is_file():
-        raise CaseError(path, [("base", f"the base case {base} does not exist; expected a case "
-                                "file relative to the sweep file's directory")])
-    base_data, base_text, _ = read_yaml_file(base, "a case file")
+    base_data, base_text, _ = read_yaml_file(base, "a case file")  # (a missing one named)
     parse_case_text(base_text, base)  # the base case itself must be good
     if problems := spec.problems(base_data, check_options):
         raise CaseError(path, problems)
     name = spec.name or path.stem
     # the ranges are lists by now (_Values)
     parameters: dict[str, list[Any]] = dict(spec.parameters)  # type: ignore[arg-type]
+    lengths = [len(v) for v in parameters.values()]
+    grid = [(i,) * len(lengths) for i in range(lengths[0])] if spec.combine == "zip" else (
+        _snake(lengths))  # snake order: consecutive cases are neighbours
     cases: list[SweepCase] = []
     seen: dict[str, int] = {}
     taken: set[str] = set()
-    for index, idx in enumerate(spec.grid()):
+    for index, idx in enumerate(grid):
         data = copy.deepcopy(base_data)
         chosen = {n: v[i] for (n, v), i in zip(parameters.items(), idx, strict=True)}
-        for n, v in chosen.items():
+        chosen |= {t: chosen.get(s, _get(base_data, s)) for t, s in spec.tie.items()}
+        for n, v in chosen.items():  # the ties after the parameters
             _set(data, n, v)
-        for target, source in spec.tie.items():  # after the parameters
-            _set(data, target, chosen.setdefault(target, _get(data, source)))
         if isinstance(vehicle := data.get("vehicle"), dict) and isinstance(
                 vehicle.get("file"), str):
             vehicle["file"] = str((base.parent / vehicle["file"]).resolve())
@@ -482,11 +448,8 @@ def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) ->
         except CaseError as exc:
             raise CaseError(path, [(f"case {index + 1} ({label})" + (f": {f}" if f else ""), m)
                                    for f, m in exc.problems]) from None
-        dumped = config.model_dump(mode="json", exclude_defaults=True,
-                                   exclude={"name", "description"})
-        dumped["vehicle"] = vehicle_digest(config.vehicle, path)
         digest = canonical_digest({"command": spec.command, "options": spec.options,
-                                   "case": dumped})
+                                   "case": canonical_case(config, path, defaults=False)})
         if (first := seen.setdefault(digest, index)) != index:
             raise CaseError(path, [("parameters", f"cases {first + 1} and {index + 1} are the "
                                     f"same case ({label}); expected distinct values")])

@@ -18,7 +18,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-__all__ = ["canonical_digest", "case_digest", "vehicle_digest"]
+__all__ = ["canonical_case", "canonical_digest", "case_digest", "vehicle_digest"]
 
 _LABELS = frozenset({"name", "description"})
 
@@ -73,13 +73,9 @@ def vehicle_digest(vehicle: Any, case_path: Path | str, *, defaults: bool = Fals
     return "sha256:" + canonical_digest(dumped)
 
 
-def case_digest(config: Any, case_path: Path | str) -> str:
-    """Digest of the resolved case with every default filled in: what a run computes.
-
-    Unlike the sweep's case ids (values at their defaults left out, so that an id names the
-    case as it was asked for), every field counts here, the defaults included, and the
-    vehicle with its own defaults: a result whose recorded digest differs from this one was
-    computed for another case, if only because a default changed.
+def canonical_case(config: Any, case_path: Path | str, *, defaults: bool = True
+                   ) -> dict[str, Any]:
+    """A checked case as digested: its JSON dump without the labels, the vehicle by its digest.
 
     Parameters
     ----------
@@ -87,12 +83,23 @@ def case_digest(config: Any, case_path: Path | str) -> str:
         A checked :class:`ssto_cli.io.schema.CaseConfig`.
     case_path
         The case file's path (a vehicle file is resolved against its directory).
-
-    Returns
-    -------
-    str
-        ``sha256:<hex>``.
+    defaults
+        Keep the values at the schema's defaults, the vehicle's included (:func:`case_digest`);
+        without them, the case as it was asked for (the sweep's case ids).
     """
-    dumped = {k: v for k, v in config.model_dump(mode="json").items() if k not in _LABELS}
-    dumped["vehicle"] = vehicle_digest(config.vehicle, case_path, defaults=True)
-    return "sha256:" + canonical_digest(dumped)
+    dumped = {k: v for k, v in config.model_dump(mode="json", exclude_defaults=not defaults
+                                                 ).items() if k not in _LABELS}
+    dumped["vehicle"] = vehicle_digest(config.vehicle, case_path, defaults=defaults)
+    return dumped
+
+
+def case_digest(config: Any, case_path: Path | str) -> str:
+    """Digest of the resolved case with every default filled in: what a run computes.
+
+    Unlike the sweep's case ids (values at their defaults left out, so that an id names the
+    case as it was asked for), every field counts here, the defaults included, and the
+    vehicle with its own defaults: a result whose recorded digest differs from this one was
+    computed for another case, if only because a default changed. ``config`` and
+    ``case_path`` as for :func:`canonical_case`; returns ``sha256:<hex>``.
+    """
+    return "sha256:" + canonical_digest(canonical_case(config, case_path))
