@@ -25,15 +25,18 @@ the result file):
 * ``guide-off``: the same with the disk cache off;
 * ``guide-cached``: the same with a warm cache (this tree only; the earlier tree has none).
 
-Prints each run, then per command the medians, their ratio (this / earlier) and each tree's
-fuel to M 21 from ``show --json`` with their relative difference, and the load average before
-and after. Ratios measured in one run are comparable even on a loaded machine; the absolute
-figures only on a quiet one.
+Prints each run (wall and CPU seconds: user + system of the process), then per command the
+medians of both, their ratios (this / earlier) and each tree's fuel to M 21 from ``show
+--json`` with their relative difference, and the load average before and after. Ratios
+measured in one run are comparable even on a loaded machine, the CPU ones more than the wall
+ones (under load the wall time is mostly waiting for a core); the absolute figures only on a
+quiet one.
 """
 
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -77,7 +80,12 @@ def _keep_native_only(cache: Path) -> None:
             entry.unlink()
 
 
-def run(tree: Path, name: str, out: Path, cache: Path) -> tuple[float, float]:
+def _children_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def run(tree: Path, name: str, out: Path, cache: Path) -> tuple[float, float, float]:
     args = COMMANDS[name]
     if name == "optimize-warm":
         args = [*args, str(cache.with_name("converged.h5"))]
@@ -88,12 +96,12 @@ def run(tree: Path, name: str, out: Path, cache: Path) -> tuple[float, float]:
         native = cache.with_name(cache.name + "-native")
         _keep_native_only(native)
         env = {"SSTO_CACHE_DIR": str(native)}
-    t0 = time.perf_counter()
+    c0, t0 = _children_cpu(), time.perf_counter()
     _ssto(tree, [*args, "--out", str(out), "-q"], env)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
     shown = _ssto(tree, ["show", str(out), "--json"], env).stdout
     out.unlink(missing_ok=True)
-    return wall, json.loads(shown)["fuel_to_mach21_kg"]
+    return wall, cpu, json.loads(shown)["fuel_to_mach21_kg"]
 
 
 def main() -> None:
@@ -104,6 +112,7 @@ def main() -> None:
     args = ap.parse_args()
     trees = {"earlier": args.old.resolve(), "this": NEW}
     walls: dict[tuple[str, str], list[float]] = {}
+    cpus: dict[tuple[str, str], list[float]] = {}
     fuels: dict[tuple[str, str], float] = {}
     print(_load(), flush=True)
     with tempfile.TemporaryDirectory() as tmp:
@@ -122,23 +131,29 @@ def main() -> None:
                 for tree_name, tree in trees.items():
                     if name == "guide-cached" and tree_name == "earlier":
                         continue
-                    wall, fuel = run(tree, name, Path(tmp) / f"{tree_name}-{name}-{i}.h5", cache)
+                    wall, cpu, fuel = run(tree, name, Path(tmp) / f"{tree_name}-{name}-{i}.h5",
+                                          cache)
                     walls.setdefault((name, tree_name), []).append(wall)
+                    cpus.setdefault((name, tree_name), []).append(cpu)
                     fuels[(name, tree_name)] = fuel
-                    print(f"{name} {tree_name}: {wall:.2f} s, fuel to M 21 {fuel:.3f} kg; "
-                          f"{_load()}", flush=True)
-    print("| command | earlier (s) | this (s) | ratio | fuel earlier (kg) | fuel this (kg) | "
-          "difference |")
-    print("|---|---|---|---|---|---|---|")
+                    print(f"{name} {tree_name}: {wall:.2f} s, CPU {cpu:.2f} s, fuel to M 21 "
+                          f"{fuel:.3f} kg; {_load()}", flush=True)
+    print("| command | earlier (s) | this (s) | ratio | earlier CPU (s) | this CPU (s) | "
+          "CPU ratio | fuel earlier (kg) | fuel this (kg) | difference |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for name in args.only:
         new = statistics.median(walls[(name, "this")])
+        new_cpu = statistics.median(cpus[(name, "this")])
         if (name, "earlier") in walls:
             old = statistics.median(walls[(name, "earlier")])
+            old_cpu = statistics.median(cpus[(name, "earlier")])
             f_old, f_new = fuels[(name, "earlier")], fuels[(name, "this")]
-            print(f"| {name} | {old:.2f} | {new:.2f} | {new / old:.2f} | {f_old:.3f} | "
-                  f"{f_new:.3f} | {(f_new - f_old) / f_old:+.2e} |")
+            print(f"| {name} | {old:.2f} | {new:.2f} | {new / old:.2f} | {old_cpu:.2f} | "
+                  f"{new_cpu:.2f} | {new_cpu / old_cpu:.2f} | {f_old:.3f} | {f_new:.3f} | "
+                  f"{(f_new - f_old) / f_old:+.2e} |")
         else:
-            print(f"| {name} | - | {new:.2f} | - | - | {fuels[(name, 'this')]:.3f} | - |")
+            print(f"| {name} | - | {new:.2f} | - | - | {new_cpu:.2f} | - | - | "
+                  f"{fuels[(name, 'this')]:.3f} | - |")
     print(_load())
 
 
