@@ -167,8 +167,7 @@ parameter started at 1e-9, near the tolerance that the carried point nearly meet
 lowered by the monotone strategy (the adaptive one ignores ``mu_init`` and starts from the
 point's complementarity, as far from an optimum). On ``paper-qaQ`` the warm passes took 14,
 35 and 5 IPOPT iterations instead of 20, 36, 9 and 28 (one pass fewer, fuel to M 21 -1.6e-5
-of itself); from 1e-8 as well, from 1e-6 or 1e-4 they drifted to another point of the
-nearly flat terminal arc (docs/benchmarks.md)."""
+of itself); from 1e-6 they went astray, the mesh error back to 5.4e-4 (docs/benchmarks.md)."""
 
 
 def _diagnose_propellant(case: Case, meshes: list, options: ocp.SolverOptions) -> str:
