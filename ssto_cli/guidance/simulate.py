@@ -344,7 +344,7 @@ def flight_arrays(model: AscentModel, samples: dict[str, np.ndarray],
     modes = s["mode"].astype(int)
     n = len(v)
     lift, drag, thrust = np.zeros(n), np.zeros(n), np.zeros(n)
-    for k in np.unique(modes):
+    for k in sorted(set(modes.tolist())):  # np.unique imports numpy.ma
         sel = modes == k
         f = model.forces(v[sel], r[sel], alpha[sel], s["throttle_airbreather"][sel],
                          s["throttle_rocket"][sel], int(k))

@@ -28,6 +28,7 @@ __all__ = [
     "CaseError",
     "LoadedCase",
     "load_case",
+    "load_yaml",
     "parse_case_text",
     "read_yaml_file",
     "read_yaml_mapping",
@@ -107,6 +108,15 @@ class _UniqueKeyLoader(yaml.SafeLoader):
     """PyYAML's safe loader, refusing a key repeated within one mapping."""
 
 
+_FastLoader: Any = None
+if getattr(yaml, "__with_libyaml__", False):
+
+    class _CUniqueKeyLoader(yaml.CSafeLoader):
+        """:class:`_UniqueKeyLoader` on libyaml's parser (PyYAML's ``CSafeLoader``)."""
+
+    _FastLoader = _CUniqueKeyLoader
+
+
 def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> Any:
     loader.flatten_mapping(node)
     seen: dict[Any, int] = {}
@@ -127,9 +137,35 @@ def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: b
     return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
 
 
-_UniqueKeyLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping
-)
+for _loader in (_UniqueKeyLoader, _FastLoader):
+    if _loader is not None:
+        _loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
+                                _construct_mapping)
+
+
+def load_yaml(text: str, *, unique_keys: bool = True) -> Any:
+    """Parse YAML text with PyYAML's safe loader, on libyaml's parser where PyYAML has it.
+
+    The same tags and the same values as ``yaml.safe_load``; libyaml's parser takes about a
+    tenth of the pure-Python one's time (docs/benchmarks.md). A text it refuses is parsed
+    again by the pure-Python loader, so that every error raised, and its message (line,
+    column, problem), is that loader's. With ``unique_keys`` a key repeated within one
+    mapping is an error (:class:`_UniqueKeyLoader`); without, the last one is kept, as
+    ``yaml.safe_load`` does.
+
+    Raises
+    ------
+    yaml.YAMLError
+        From the pure-Python loader.
+    """
+    slow: Any = _UniqueKeyLoader if unique_keys else yaml.SafeLoader
+    fast: Any = _FastLoader if unique_keys else getattr(yaml, "CSafeLoader", None)
+    if fast is not None:
+        try:
+            return yaml.load(text, Loader=fast)  # noqa: S506 - a SafeLoader subclass
+        except yaml.YAMLError:
+            pass  # parsed again below, for the pure-Python loader's error
+    return yaml.load(text, Loader=slow)  # noqa: S506 - a SafeLoader subclass
 
 
 def _read_text(path: Path, what: str = "a case file") -> tuple[str, str]:
@@ -247,7 +283,7 @@ def read_yaml_mapping(text: str, path: Path | str) -> dict[str, Any]:
         raise CaseError(path, [("", f"{len(text):,} characters; expected a YAML file of at most "
                                 f"{MAX_YAML_BYTES:,}")])
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+        data = load_yaml(text)
     except yaml.MarkedYAMLError as exc:
         raise CaseError(path, [("", _yaml_message(exc))]) from None
     except yaml.YAMLError as exc:

@@ -31,6 +31,7 @@ Paths (aero deck, engine deck) are relative to the directory of the vehicle file
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from pathlib import Path
 from typing import Annotated, Any, Final, Literal, get_args
 
@@ -538,17 +539,35 @@ def load_vehicle_file(path: Path | str) -> VehicleConfig:
     except UnicodeDecodeError:
         raise VehicleFileError(path, "not a UTF-8 text file") from None
     try:
-        data = yaml.safe_load(text)
+        return _vehicle_config(text)
+    except ValidationError as exc:
+        raise _retitled(exc, str(path)) from None
+    except _NotAMapping as exc:
+        raise VehicleFileError(
+            path, f"expected a mapping of vehicle sections; got {exc.args[0]}"
+        ) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc)
         raise VehicleFileError(path, f"not valid YAML{where}: {problem}") from None
+
+
+class _NotAMapping(ValueError):
+    """A vehicle file whose YAML is not a mapping (the type's name as the argument)."""
+
+
+@lru_cache(maxsize=8)
+def _vehicle_config(text: str) -> VehicleConfig:
+    """The checked vehicle of a vehicle file's text, kept for the next read of the same text.
+
+    A run reads its vehicle file more than once (the vehicle it builds, the case and vehicle
+    digests of its result, the input files it lists); the text decides the configuration,
+    which is frozen, so each later read is a look-up. Errors are raised, not kept.
+    """
+    from ssto_cli.io.cases import load_yaml
+
+    data = load_yaml(text, unique_keys=False)
     if not isinstance(data, dict):
-        raise VehicleFileError(
-            path, f"expected a mapping of vehicle sections; got {type(data).__name__}"
-        )
-    try:
-        return VehicleConfig.model_validate(data)
-    except ValidationError as exc:
-        raise _retitled(exc, str(path)) from None
+        raise _NotAMapping(type(data).__name__)
+    return VehicleConfig.model_validate(data)

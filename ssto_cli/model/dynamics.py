@@ -328,7 +328,7 @@ class AscentModel:
         shape = np.broadcast(speed, np.asarray(mode), np.asarray(mass)).shape
         modes = np.broadcast_to(np.asarray(mode), shape)
         axial = np.zeros(shape)
-        for k in np.unique(modes):
+        for k in sorted(set(modes.ravel().tolist())):  # np.unique imports numpy.ma
             alpha = self.level_alpha(energy, mass, radius, eta_ab, eta_r, int(k))
             f = self.forces(speed, radius, alpha, eta_ab, eta_r, int(k))
             a_k, _ = self.load_factors(f.thrust, f.lift, f.drag, alpha, mass)

@@ -94,7 +94,7 @@ __all__ = ["BSpline1D", "BSpline2D", "SplineStack1D", "SplineStack2D", "local_fo
            "pchip_coefficients", "share_cells"]
 
 # Derived objects rebuilt on demand (CasADi functions and Python lists are not pickled).
-_CACHE_KEYS = ("_casadi_function", "_casadi_local", "_lists")
+_CACHE_KEYS = ("_casadi_function", "_casadi_local", "_lists", "_uniform_grid")
 
 
 # --- numeric evaluation -------------------------------------------------------------------
@@ -297,13 +297,25 @@ def _uniform_cells(
     :data:`MAX_CELLS`).
     """
     t = knots[(knots >= knots[degree]) & (knots <= knots[-degree - 1])]
-    breaks = np.unique(np.concatenate([t[(t > lo) & (t < hi)], [lo, hi]]))
+    breaks = _sorted_unique(np.concatenate([t[(t > lo) & (t < hi)], [lo, hi]]))
     h = float(np.min(np.diff(breaks)))
     steps = (breaks - lo) / h
     if np.max(np.abs(steps - np.round(steps))) > 1e-9 * max(1.0, steps[-1]):
         return None
     n = int(round(steps[-1]))
     return (h, n) if n <= MAX_CELLS else None
+
+
+def _sorted_unique(values: np.ndarray) -> np.ndarray:
+    """The distinct values of a 1-D array in increasing order, as ``np.unique`` returns them.
+
+    ``np.unique`` imports ``numpy.ma`` on its first call (about 13 ms of a command's start-up,
+    docs/benchmarks.md), which nothing else here needs.
+    """
+    s = np.sort(np.asarray(values).ravel())
+    if s.size == 0:
+        return s
+    return s[np.concatenate(([True], s[1:] != s[:-1]))]
 
 
 MAX_CELLS = 20000
@@ -351,15 +363,28 @@ def _taylor_basis(knots: np.ndarray, degree: int, lo: float, h: float, n: int) -
     """(n, degree + 1, basis): Taylor coefficients of the basis functions in each cell.
 
     Entry (c, m, i) is the m-th coefficient, in s = (x - middle) / h, of basis function i at
-    the middle of cell c (n cells of width h from ``lo``).
+    the middle of cell c (n cells of width h from ``lo``). Splines on one knot grid (the
+    atmosphere's, an engine's tables) share it: it is computed once per grid and process
+    (read-only).
     """
+    return _taylor_basis_of(np.ascontiguousarray(knots, dtype=float).tobytes(), degree,
+                            float(lo), float(h), int(n))
+
+
+@cache
+def _taylor_basis_of(knots_bytes: bytes, degree: int, lo: float, h: float, n: int
+                     ) -> np.ndarray:
+    """:func:`_taylor_basis` of the knots given as their float64 bytes (a hashable key)."""
+    knots = np.frombuffer(knots_bytes, dtype=float)
     eye = np.eye(knots.size - degree - 1)
     mids = lo + (np.arange(n) + 0.5) * h
     parts = []
     for m in range(degree + 1):
         t, c, k = _differentiate(knots, eye, degree, m)
         parts.append(_evaluate_1d(t, c, k, mids) * h**m / math.factorial(m))
-    return np.stack(parts, axis=1)
+    out = np.stack(parts, axis=1)
+    out.flags.writeable = False
+    return out
 
 
 class _CellGroup:
@@ -662,6 +687,11 @@ class BSpline1D:
         return ca.Function("bspline1d", [x], [value], {"never_inline": True})
 
     def _cells(self) -> tuple[tuple[float, int], ...] | None:
+        return self._uniform_grid
+
+    @cached_property
+    def _uniform_grid(self) -> tuple[tuple[float, int], ...] | None:
+        """(h, n) of the cells of the SX form, or None (:func:`_uniform_cells`); kept."""
         cells = _uniform_cells(self.knots, self.degree, self.x_min, self.x_max)
         return None if cells is None else (cells,)
 
@@ -871,6 +901,11 @@ class BSpline2D:
         return ca.Function("bspline2d", [x, y], [value], {"never_inline": True})
 
     def _cells(self) -> tuple[tuple[float, int], ...] | None:
+        return self._uniform_grid
+
+    @cached_property
+    def _uniform_grid(self) -> tuple[tuple[float, int], ...] | None:
+        """((h, n) in x, (h, n) in y) of the cells of the SX form, or None; kept."""
         cx = _uniform_cells(self.knots_x, self.degree_x, self.x_min, self.x_max)
         cy = _uniform_cells(self.knots_y, self.degree_y, self.y_min, self.y_max)
         return None if cx is None or cy is None else (cx, cy)
@@ -988,7 +1023,7 @@ def _pieces(t: np.ndarray, k: int, lo: float, hi: float
     are their ends, ``inner`` the breaks strictly between lo and hi (the point x lies in piece
     ``searchsorted(inner, x, side="right")``: on a break, the piece to its right).
     """
-    breaks = np.unique(t[k:t.size - k])
+    breaks = _sorted_unique(t[k:t.size - k])
     first = max(int(np.searchsorted(breaks, lo, side="right")) - 1, 0)
     last = min(int(np.searchsorted(breaks, hi, side="left")), breaks.size - 1)
     breaks = breaks[first:last + 1]

@@ -141,7 +141,7 @@ class _PointBlock:
         sel = ca.Function("sel", [z], [ca.jacobian(yexpr, z)])(np.zeros(nz))
         r, c = _sparsity_triplets(sel.sparsity())
         vals = np.asarray(sel.nonzeros(), float)
-        if len(r) != yexpr.numel() or len(np.unique(r)) != len(r):
+        if len(r) != yexpr.numel() or len(set(r.tolist())) != len(r):
             raise ValueError("a point's states and controls must each be one NLP variable")
         order = np.argsort(r)
         self.idx = c[order].reshape(self.n, self.ny).T  # (ny, n) z index of y[a] at point j
