@@ -147,11 +147,12 @@ def load_yaml(text: str, *, unique_keys: bool = True) -> Any:
     """Parse YAML text with PyYAML's safe loader, on libyaml's parser where PyYAML has it.
 
     The same tags and the same values as ``yaml.safe_load``; libyaml's parser takes about a
-    tenth of the pure-Python one's time (docs/benchmarks.md). A text it refuses is parsed
-    again by the pure-Python loader, so that every error raised, and its message (line,
-    column, problem), is that loader's. With ``unique_keys`` a key repeated within one
-    mapping is an error (:class:`_UniqueKeyLoader`); without, the last one is kept, as
-    ``yaml.safe_load`` does.
+    tenth of the pure-Python one's time (docs/benchmarks.md). A text with a character the
+    pure-Python reader refuses goes to that loader directly, and a text libyaml refuses (or
+    cannot encode: a lone surrogate of a damaged result file's case) is parsed again by it,
+    so that every error raised, and its message (line, column, problem), is that loader's.
+    With ``unique_keys`` a key repeated within one mapping is an error
+    (:class:`_UniqueKeyLoader`); without, the last one is kept, as ``yaml.safe_load`` does.
 
     Raises
     ------
@@ -160,11 +161,11 @@ def load_yaml(text: str, *, unique_keys: bool = True) -> Any:
     """
     slow: Any = _UniqueKeyLoader if unique_keys else yaml.SafeLoader
     fast: Any = _FastLoader if unique_keys else getattr(yaml, "CSafeLoader", None)
-    if fast is not None:
+    if fast is not None and not yaml.reader.Reader.NON_PRINTABLE.search(text):
         try:
             return yaml.load(text, Loader=fast)  # noqa: S506 - a SafeLoader subclass
-        except yaml.YAMLError:
-            pass  # parsed again below, for the pure-Python loader's error
+        except (yaml.YAMLError, ValueError, TypeError):
+            pass  # parsed again below (text libyaml cannot take, such as lone surrogates)
     return yaml.load(text, Loader=slow)  # noqa: S506 - a SafeLoader subclass
 
 
