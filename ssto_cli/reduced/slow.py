@@ -24,7 +24,6 @@ fall with altitude), the load factors are checked at each candidate.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 from itertools import accumulate
 
@@ -166,38 +165,37 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
 
 
 class _Grid:
-    """Coarse grids end to end: the altitudes, each point's grid, and what depends on h alone.
+    """A coarse grid ``numpy.linspace(lowest, highest, samples)`` with what depends on h alone.
 
-    ``h``, ``owner`` (the index of each point's grid), mu/r and the density there (the
-    model's atmosphere, numpy), read-only: :func:`_screened` uses them.
+    ``h``, mu/r and the density there (the model's atmosphere, numpy), read-only:
+    :func:`_screened` uses them.
     """
 
-    def __init__(self, model: AscentModel, grids: tuple[tuple[float, float, int], ...]) -> None:
-        self.h = h = np.concatenate([np.linspace(lo, hi, n) for lo, hi, n in grids])
-        self.owner = np.arange(len(grids)).repeat([n for _, _, n in grids])
-        r = model.earth_radius + h
+    def __init__(self, model: AscentModel, lowest: float, highest: float, samples: int
+                 ) -> None:
+        self.h = np.linspace(lowest, highest, samples)
+        r = model.earth_radius + self.h
         self.mu_r = model.mu / r
         self.density = model.flight_condition(np.ones_like(r), r).density
-        for kept in (self.h, self.owner, self.mu_r, self.density):
+        for kept in (self.h, self.mu_r, self.density):
             kept.setflags(write=False)
 
 
-_GRIDS: dict[tuple[int, tuple[tuple[float, float, int], ...]], tuple[AscentModel, _Grid]] = {}
+_GRIDS: dict[tuple[int, float, float, int], tuple[AscentModel, _Grid]] = {}
 
 
-def _coarse_grid(model: AscentModel, grids: tuple[tuple[float, float, int], ...]) -> _Grid:
-    """The coarse grids ``(lowest, highest, samples)`` end to end (:class:`_Grid`).
+def _coarse_grid(model: AscentModel, lowest: float, highest: float, samples: int) -> _Grid:
+    """The coarse grid (:class:`_Grid`), kept per model.
 
-    Each is ``numpy.linspace(lowest, highest, samples)``; kept per model, since the states
-    of a march share their altitude range.
+    The states of a march share their altitude range.
     """
-    key = (id(model), grids)
+    key = (id(model), lowest, highest, samples)
     hit = _GRIDS.get(key)
     if hit is not None and hit[0] is model:
         return hit[1]
     if len(_GRIDS) >= 64:
         _GRIDS.clear()
-    grid = _GRIDS[key] = (model, _Grid(model, grids))
+    grid = _GRIDS[key] = (model, _Grid(model, lowest, highest, samples))
     return grid[1]
 
 
@@ -207,25 +205,26 @@ the compiled function's differ (about 1e-15), so a point it drops is one the com
 finds infeasible too."""
 
 
-def _screened(model: AscentModel, constraints: Constraints, grid: _Grid,
-              energy: np.ndarray) -> np.ndarray | None:
+def _screened(model: AscentModel, constraints: Constraints, mu_r: np.ndarray,
+              density: np.ndarray, energy: np.ndarray) -> np.ndarray | None:
     """The coarse points worth evaluating: q and Q within their limits (numpy), or None (all).
 
     At fixed E both fall with altitude, from the density alone (q = rho V^2/2 and Eq. 7's
     K sqrt(rho) V^3, V^2 = 2 (E + mu/r)): where either exceeds its limit by more than
     :data:`SCREEN_MARGIN`, the point is infeasible whatever the throttles, so it is left out
-    of the compiled evaluation (its J is -inf). ``energy`` is each point's E.
+    of the compiled evaluation (its J is -inf). ``mu_r``, ``density`` and ``energy`` are
+    each point's mu/r, density and E.
     """
     q_on, heat_on = constraints.dynamic_pressure.enabled, constraints.heating.enabled
     if not (q_on or heat_on):
         return None
-    v2 = 2.0 * (energy + grid.mu_r)
+    v2 = 2.0 * (energy + mu_r)
     keep = np.ones(v2.size, bool)
     if q_on:
-        keep &= 0.5 * grid.density * v2 <= constraints.dynamic_pressure.limit * (
+        keep &= 0.5 * density * v2 <= constraints.dynamic_pressure.limit * (
             1.0 + SCREEN_MARGIN)
     if heat_on:
-        keep &= model.heating_constant * np.sqrt(grid.density) * np.maximum(v2, 0.0) ** 1.5 <= (
+        keep &= model.heating_constant * np.sqrt(density) * np.maximum(v2, 0.0) ** 1.5 <= (
             constraints.heating.limit * (1.0 + SCREEN_MARGIN))
     return keep.nonzero()[0]
 
@@ -397,10 +396,16 @@ def _best_on_grids(model: AscentModel, constraints: Constraints,
     par = np.array([(s.energy, s.mass, *s.setting) for s in searches]).T
     lowest = [s.bounds[0] for s in searches]
     highest = [s.bounds[1] for s in searches]
-    coarse_grid = _coarse_grid(model, tuple((*s.bounds, s.samples) for s in searches))
-    grid, owner_of = coarse_grid.h, coarse_grid.owner
+    # the coarse grids end to end
+    parts = [_coarse_grid(model, *s.bounds, s.samples) for s in searches]
+    if n == 1:
+        grid, mu_r, density = parts[0].h, parts[0].mu_r, parts[0].density
+    else:
+        grid, mu_r, density = (np.concatenate([getattr(g, k) for g in parts])
+                               for k in ("h", "mu_r", "density"))
+    owner_of = np.arange(n).repeat([s.samples for s in searches])
     coarse = _Points(model, constraints, grid, owner_of, par,
-                     _screened(model, constraints, coarse_grid, par[0][owner_of]))
+                     _screened(model, constraints, mu_r, density, par[0][owner_of]))
     ok = coarse.ok
     jm = coarse.objective
     # each point against its neighbours within its search (the ends are maxima on that side)
@@ -591,5 +596,6 @@ def _with_active(constraints: Constraints, sc: SlowControl) -> SlowControl:
     for name, value in values.items():
         c = getattr(constraints, name)
         if c.enabled and value >= ACTIVE_FRACTION * c.limit:
-            return dataclasses.replace(sc, active=name)
+            return SlowControl(sc.altitude, sc.alpha, sc.eta_ab, sc.eta_r, sc.mode,
+                               sc.objective, name, sc.flight)
     return sc
