@@ -813,8 +813,8 @@ class TabulatedEngine:
 
         The arithmetic of :meth:`max_thrust` and :meth:`specific_impulse` after the spline
         look-ups: ``T_max_ab = P_w(S_CT) q S_ref`` (times the operability smoothstep), ``q =
-        rho (M a)^2 / 2``, ``Isp_ab = smooth_max(S_Isp, Isp_floor, w_Isp)``. The slow control
-        compiles it into its Eq. (21) function (one C call instead of numpy's per-array calls).
+        rho (M a)^2 / 2``, ``Isp_ab = smooth_max(S_Isp, Isp_floor, w_Isp)``; :meth:`deck_values`
+        applies it to the raw values of all the decks at once.
         """
         q = 0.5 * density * (mach * speed_of_sound) ** 2
         thrust = positive_part(raw_ct, self.thrust_coefficient_smoothing) * q * self.reference_area
