@@ -1,11 +1,13 @@
 """Compiled CasADi functions: machine code from the C source, cached, equal to the VM's."""
 
+import dataclasses
 import math
 
 import casadi as ca
 import numpy as np
 import pytest
 
+from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.numerics.compiled import Compiled, native
 
 
@@ -60,6 +62,38 @@ def test_slow_control_in_c_is_the_slow_control_in_the_vm(paper_case, paper_model
     assert vm == c and vm.flight == c.flight
     if any(tmp_path.iterdir()):
         assert [p.name for p in (tmp_path / "native").iterdir()][0].startswith("slow_objective")
+
+
+def test_slow_control_library_is_found_by_the_models_digest(paper_case, paper_model,
+                                                           tmp_path, monkeypatch):
+    """A later process loads the compiled Eq. (21) by the model's digest, without building
+    its expressions; another model's digest names another library."""
+    from ssto_cli.reduced import cache, slow
+
+    monkeypatch.delenv(cache.NATIVE_ENV, raising=False)
+    monkeypatch.setenv(cache.CACHE_ENV, str(tmp_path))
+    slow._COMPILED.clear()
+    first = slow._compiled_objective(paper_model)
+    if not any((tmp_path / "native").glob("slow_objective-*.so")):
+        slow._COMPILED.clear()
+        pytest.skip("no C compiler")
+    slow._COMPILED.clear()
+
+    def not_built(*args):
+        raise AssertionError("built again")
+
+    monkeypatch.setattr(slow, "_built_objective", not_built)
+    again = slow._compiled_objective(paper_model)
+    slow._COMPILED.clear()
+    x = np.array([[30e3, 35e3], [-5.8e7, -5.8e7], [1.0e5, 1.0e5], [1.0, 1.0], [0.0, 0.0],
+                  [1.0, 1.0]])
+    limits = np.repeat(slow._limits(paper_case.constraints), 2, axis=1)
+    assert np.array_equal(first(*x, *limits), again(*x, *limits), equal_nan=True)
+    assert slow._model_digest(paper_model) == slow._model_digest(paper_model)
+    other = AscentModel(dataclasses.replace(paper_model.vehicle, dry_mass=1.01
+                                            * paper_model.vehicle.dry_mass),
+                        paper_model.atmosphere)
+    assert slow._model_digest(other) != slow._model_digest(paper_model)
 
 
 def test_call_is_first_and_a_bound_input_is_kept():

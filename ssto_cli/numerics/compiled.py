@@ -27,13 +27,42 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["Compiled", "Vectorized", "native"]
+__all__ = ["Compiled", "Vectorized", "load_native", "native"]
 
 NATIVE_FLAGS = ("-O2", "-shared", "-fPIC")
 """The C compiler's flags for :func:`native` (no fast-math: the arithmetic stays IEEE)."""
 
 
-def native(function: ca.Function, directory: Path | None) -> ca.Function:
+def _library(name: str, defining: bytes, directory: Path) -> Path:
+    """The library of function ``name`` that ``defining`` determines (:func:`native`)."""
+    h = hashlib.sha256(defining)
+    for part in (os.environ.get("CC") or "cc", *NATIVE_FLAGS, platform.machine(),
+                 ca.__version__):
+        h.update(b"\0" + part.encode())
+    return directory / f"{name}-{h.hexdigest()[:32]}.so"
+
+
+def load_native(name: str, key: str, directory: Path | None) -> ca.Function | None:
+    """The library that :func:`native` compiled for ``name`` and ``key``, or None.
+
+    Loading it (``casadi.external``, about a millisecond) needs no ``casadi.Function``: a
+    caller whose function costs more to build than to load (the slow control's, with its
+    spline tables) looks it up by ``key`` first and builds the function only when it is not
+    there.
+    """
+    if directory is None or shutil.which(os.environ.get("CC") or "cc") is None:
+        return None
+    library = _library(name, b"key\0" + key.encode(), directory)
+    if not library.exists():
+        return None
+    try:
+        return ca.external(name, str(library))
+    except RuntimeError:
+        return None
+
+
+def native(function: ca.Function, directory: Path | None, key: str | None = None
+           ) -> ca.Function:
     """The function as machine code: CasADi's C source, compiled once into ``directory``.
 
     The library in ``directory`` is named by the SHA-256 of the function's serialized form
@@ -46,6 +75,10 @@ def native(function: ca.Function, directory: Path | None) -> ca.Function:
     concurrent process sees a whole library or none). The values are CasADi's virtual
     machine's: the same operations in the same order, in C.
 
+    With ``key`` the library is named by it instead of the serialized form: a digest of
+    everything that determines the function, which the caller vouches for (:func:`load_native`
+    finds the library by it without the function).
+
     Returns ``function`` itself (evaluated by CasADi's virtual machine) when ``directory``
     is None, or when there is no C compiler or the compilation or loading fails.
     """
@@ -56,10 +89,8 @@ def native(function: ca.Function, directory: Path | None) -> ca.Function:
         return function
     name = function.name()
     try:
-        h = hashlib.sha256(function.serialize().encode())
-        for part in (compiler, *NATIVE_FLAGS, platform.machine(), ca.__version__):
-            h.update(b"\0" + part.encode())
-        library = directory / f"{name}-{h.hexdigest()[:32]}.so"
+        library = _library(name, function.serialize().encode() if key is None
+                           else b"key\0" + key.encode(), directory)
         if library.exists():
             return ca.external(name, str(library))
         with tempfile.TemporaryDirectory() as tmp:
@@ -192,18 +223,18 @@ class Vectorized:
 
     @classmethod
     def from_expressions(cls, name: str, inputs: Sequence[ca.SX], outputs: Sequence[ca.SX],
-                         shared: Sequence[int] = (), native_directory: Path | None = None
-                         ) -> Vectorized:
+                         shared: Sequence[int] = (), native_directory: Path | None = None,
+                         native_key: str | None = None) -> Vectorized:
         """Build from SX symbols and expressions, common subexpressions eliminated.
 
         ``casadi.cse`` merges the repeated subexpressions (an expression graph with unrolled
         iterations recomputes each iteration's terms that do not depend on the iterate: a
         third fewer instructions for the slow control's Eq. 21); the values are the same.
         With ``native_directory`` the function is compiled to machine code there
-        (:func:`native`).
+        (:func:`native`, its library named by ``native_key`` when given).
         """
         fn = ca.Function(name, list(inputs), [ca.cse(o) for o in outputs])
-        return cls(native(fn, native_directory), shared)
+        return cls(native(fn, native_directory, native_key), shared)
 
     def _mapped(self, n: int) -> Compiled:
         fn = self._maps.get(n)

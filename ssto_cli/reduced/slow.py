@@ -24,8 +24,11 @@ fall with altitude), the load factors are checked at each candidate.
 
 from __future__ import annotations
 
+import hashlib
+import pickle
 from dataclasses import dataclass, field
 from itertools import accumulate
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -33,7 +36,7 @@ import numpy as np
 from ssto_cli.model.case import Constraints
 from ssto_cli.model.dynamics import LEVEL_FLIGHT_STEPS, AscentModel
 from ssto_cli.model.vehicle.propulsion import propellant_mass_flow, total_thrust
-from ssto_cli.numerics.compiled import Vectorized
+from ssto_cli.numerics.compiled import Vectorized, load_native
 from ssto_cli.numerics.spline import local_forms
 from ssto_cli.results.figures import ACTIVE_FRACTION
 
@@ -116,6 +119,41 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     hit = _COMPILED.get(key)
     if hit is not None and hit[0] is model:
         return hit[1]
+    from ssto_cli.reduced.cache import native_directory  # (cache imports this module)
+
+    directory = native_directory()
+    digest = None if directory is None else _model_digest(model)
+    loaded = None if digest is None else load_native("slow_objective", digest, directory)
+    fn = Vectorized(loaded) if loaded is not None else _built_objective(model, directory,
+                                                                         digest)
+    if len(_COMPILED) >= 8:
+        _COMPILED.clear()
+    _COMPILED[key] = (model, fn)
+    return fn
+
+
+def _model_digest(model: AscentModel) -> str | None:
+    """What determines the compiled Eq. (21): the package's code and the pickled model.
+
+    Its library is named by this digest (:func:`ssto_cli.numerics.compiled.load_native`), so
+    a later process loads it without building the expressions and their spline tables (about
+    0.35 s of CPU). None when the model cannot be pickled (the library is then named by the
+    function's serialized form, built each time).
+    """
+    from ssto_cli.reduced.cache import code_digest
+
+    try:
+        data = pickle.dumps(model, protocol=4)
+    except (pickle.PicklingError, TypeError, AttributeError):
+        return None
+    h = hashlib.sha256(b"slow_objective\0" + code_digest().encode())
+    h.update(data)
+    return h.hexdigest()
+
+
+def _built_objective(model: AscentModel, directory: Path | None, digest: str | None
+                     ) -> Vectorized:
+    """The expressions of :func:`_compiled_objective`, compiled into ``directory``."""
     symbols = [ca.SX.sym(n) for n in _INPUTS]
     h, energy, mass, eta_ab, eta_r, mode = symbols[:6]
     limits = symbols[6:]
@@ -154,14 +192,8 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
         feasible = ca.logic_and(feasible, ca.logic_or(ca.logic_not(on), value <= limit))
     out = ca.vertcat(j, alpha, axial, normal, reach, lift, drag, thrust, mdot, isp, v,
                      fc.mach, fc.dynamic_pressure, heating, feasible)
-    from ssto_cli.reduced.cache import native_directory  # (cache imports this module)
-
-    fn = Vectorized.from_expressions("slow_objective", symbols, [out],
-                                     native_directory=native_directory())
-    if len(_COMPILED) >= 8:
-        _COMPILED.clear()
-    _COMPILED[key] = (model, fn)
-    return fn
+    return Vectorized.from_expressions("slow_objective", symbols, [out],
+                                       native_directory=directory, native_key=digest)
 
 
 class _Grid:
