@@ -817,10 +817,8 @@ def _check_command_options(command: str, options: list[str]) -> str | None:
     """Why this application's own parser refuses a sweep's extra options, or None."""
     try:
         typer.main.get_command(app).commands[command].make_context(  # type: ignore[attr-defined]
-            command, ["case.yaml", *options], resilient_parsing=False)
-    except Exception as exc:  # the parser's usage errors (Typer ships its own click)
-        if not hasattr(exc, "format_message"):
-            raise
+            command, ["case.yaml", *options])
+    except typer.exceptions.TyperException as exc:  # the parser's usage errors
         return f"ssto {command} does not accept them: {exc.format_message()}"
     return None
 

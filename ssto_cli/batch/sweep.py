@@ -66,9 +66,11 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from functools import reduce
 from pathlib import Path
 from typing import Annotated, Any, Final, Literal
 
+import numpy as np
 import yaml
 from pydantic import (
     AfterValidator,
@@ -90,7 +92,7 @@ from ssto_cli.batch.lock import sweep_lock
 from ssto_cli.io.cases import CaseError, parse_case_text, read_yaml_file
 from ssto_cli.io.digest import canonical_case, canonical_digest, case_digest
 from ssto_cli.io.outputs import remove_stale_temporaries, temporary_path
-from ssto_cli.io.schema import short_repr, validation_problems
+from ssto_cli.io.schema import CaseConfig, _allowed_keys, _walk, short_repr, validation_problems
 from ssto_cli.model.units import UnitError, magnitude_in
 from ssto_cli.runtime import PARENT_ENV
 
@@ -118,9 +120,7 @@ STATUS_BY_EXIT_CODE: Final[dict[int, str]] = {0: "ok", 1: "failed", 2: "bad-inpu
 WARM_FAILED: Final[str] = ".warm-failed"
 """Suffix of the result and log of a failed warm-started run, kept beside the cold rerun's."""
 
-_RESERVED_OPTIONS: Final[frozenset[str]] = frozenset(
-    {"--out", "-o", "--plot", "--quiet", "-q", "--warm-start", "--help", "-h"}
-)
+_RESERVED_OPTIONS: Final = frozenset("--out -o --plot --quiet -q --warm-start --help -h".split())
 _MAX_CASES: Final[int] = 10_000
 _NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
 
@@ -216,17 +216,13 @@ class Sweep:
 
 def _get(data: Any, dotted: str) -> Any:
     """The value at ``dotted`` in ``data``; None where it is not set."""
-    for part in dotted.split("."):
-        data = data.get(part) if isinstance(data, dict) else None
-    return data
+    return reduce(lambda d, k: d.get(k) if isinstance(d, dict) else None, dotted.split("."), data)
 
 
 def _set(data: dict[str, Any], dotted: str, value: Any) -> None:
     *parents, last = dotted.split(".")
-    for part in parents:
-        if not isinstance(data.get(part), dict):
-            data[part] = {}
-        data = data[part]
+    for part in parents:  # (data[part] is set before data is rebound)
+        data[part] = data = data[part] if isinstance(data.get(part), dict) else {}
     data[last] = copy.deepcopy(value)
 
 
@@ -300,19 +296,16 @@ class SweepRange(BaseModel):
     def values(self) -> list[Any]:
         """The values, written in the unit of ``from`` (whole numbers if all ends are)."""
         lo, hi = _in_unit_of(self.start, self.start), _in_unit_of(self.start, self.to)
-        if self.steps is not None:
-            values = [lo + (hi - lo) * k / max(self.steps - 1, 1) for k in range(self.steps)]
-        else:
-            step = _in_unit_of(self.start, self.step)
-            if step == 0.0 or not 0 <= (hi - lo) / step < _MAX_CASES:
-                raise ValueError(f"step: expected a step of the sign of to - from giving at "
-                                 f"most {_MAX_CASES} values; got {short_repr(self.step)}")
-            values = [lo + k * step for k in range(int((hi - lo) / step * (1 + 1e-12)) + 1)]
-        if isinstance(self.start, str):
-            return [f"{v:.12g} {_NUMBER.match(self.start).group(2)}" for v in values]  # type: ignore[union-attr]
-        if all(isinstance(v, int) for v in (self.start, self.to, self.step or self.steps)):
-            return [round(v) for v in values]
-        return [float(f"{v:.12g}") for v in values]
+        step = _in_unit_of(self.start, self.step) if self.steps is None else (hi - lo) / max(
+            self.steps - 1, 1)
+        if self.steps is None and (step == 0.0 or not 0 <= (hi - lo) / step < _MAX_CASES):
+            raise ValueError(f"step: expected a step of the sign of to - from giving at most "
+                             f"{_MAX_CASES} values; got {short_repr(self.step)}")
+        values = lo + step * np.arange(self.steps or int((hi - lo) / step * (1 + 1e-12)) + 1)
+        unit = m.group(2) if (m := _NUMBER.match(str(self.start))) else ""  # "" if bare
+        whole = all(isinstance(v, int) for v in (self.start, self.to, self.step or self.steps))
+        return [f"{v:.12g} {unit}" if unit else round(v) if whole else float(f"{v:.12g}")
+                for v in values.tolist()]
 
 
 def _case_field(dotted: str) -> str:
@@ -320,8 +313,6 @@ def _case_field(dotted: str) -> str:
 
     The case schema's own walk (:func:`ssto_cli.io.schema._walk`) follows the path.
     """
-    from ssto_cli.io.schema import CaseConfig, _allowed_keys, _walk
-
     parts = tuple(dotted.split("."))
     for k in range(1, len(parts) + 1):
         if (found := _walk(CaseConfig, parts[:k])) is None:
@@ -338,8 +329,7 @@ _CaseField = Annotated[str, AfterValidator(_case_field)]
 _Values = Annotated[
     Annotated[list[Any], Field(min_length=1), Tag("sweep-list")]
     | Annotated[SweepRange, AfterValidator(SweepRange.values), Tag("sweep-range")],
-    Discriminator(lambda v: "sweep-range" if isinstance(v, dict) else
-                  "sweep-list" if isinstance(v, list) else None,
+    Discriminator(lambda v: {dict: "sweep-range", list: "sweep-list"}.get(type(v)),
                   custom_error_type="sweep_parameter",
                   custom_error_message="expected a list of values or a range {from, to, steps}"),
 ]
@@ -385,8 +375,7 @@ class SweepFile(BaseModel):
         problems = [("options", f"{o} is set by the sweep itself; expected only the command's "
                      "other options") for o in self.options if o.split("=", 1)[0] in
                     _RESERVED_OPTIONS]
-        if not problems and check_options and (why := check_options(self.command,
-                                                                     list(self.options))):
+        if not problems and check_options and (why := check_options(self.command, self.options)):
             problems.append(("options", why))
         for target, source in self.tie.items():
             why = ("the field is also swept; expected either a parameter or a tie"
@@ -427,10 +416,10 @@ def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) ->
     # the ranges are lists by now (_Values)
     parameters: dict[str, list[Any]] = dict(spec.parameters)  # type: ignore[arg-type]
     lengths = [len(v) for v in parameters.values()]
-    grid = [(i,) * len(lengths) for i in range(lengths[0])] if spec.combine == "zip" else (
-        _snake(lengths))  # snake order: consecutive cases are neighbours
-    cases: list[SweepCase] = []
-    seen: dict[str, int] = {}
+    # snake order: consecutive cases are neighbours
+    grid = [(i,) * len(lengths) for i in range(lengths[0])] if spec.combine == "zip" else _snake(
+        lengths)
+    seen: dict[str, SweepCase] = {}  # the cases by their digests
     taken: set[str] = set()
     for index, idx in enumerate(grid):
         data = copy.deepcopy(base_data)
@@ -438,9 +427,8 @@ def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) ->
         chosen |= {t: chosen.get(s, _get(base_data, s)) for t, s in spec.tie.items()}
         for n, v in chosen.items():  # the ties after the parameters
             _set(data, n, v)
-        if isinstance(vehicle := data.get("vehicle"), dict) and isinstance(
-                vehicle.get("file"), str):
-            vehicle["file"] = str((base.parent / vehicle["file"]).resolve())
+        if isinstance(file := _get(data, "vehicle.file"), str):  # made absolute
+            data["vehicle"]["file"] = str((base.parent / file).resolve())
         label = ", ".join(f"{k}={short_repr(v) if not isinstance(v, str) else v[:60]}"
                           for k, v in chosen.items())
         try:
@@ -450,16 +438,16 @@ def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) ->
                                    for f, m in exc.problems]) from None
         digest = canonical_digest({"command": spec.command, "options": spec.options,
                                    "case": canonical_case(config, path, defaults=False)})
-        if (first := seen.setdefault(digest, index)) != index:
-            raise CaseError(path, [("parameters", f"cases {first + 1} and {index + 1} are the "
-                                    f"same case ({label}); expected distinct values")])
+        if (first := seen.get(digest)) is not None:
+            raise CaseError(path, [("parameters", f"cases {first.index + 1} and {index + 1} are "
+                                    f"the same case ({label}); expected distinct values")])
         # named by what was swept: legends and tables say gains-omega_n-1.03_rad_s
         title = swept_title({n: chosen[n] for n in parameters})
         data["name"] = _file_name(f"{name}-{title}", f"{name}-{index + 1}", taken)
         data["description"] = f"{name} sweep, case {index + 1}: {title}"
-        cases.append(SweepCase(index, tuple(idx), chosen, data, digest, case_digest(config, path)))
+        seen[digest] = SweepCase(index, tuple(idx), chosen, data, digest, case_digest(config, path))
     return Sweep(path, name, base, spec.command, tuple(spec.options), spec.combine, parameters,
-                 dict(spec.tie), spec.continuation, cases)
+                 dict(spec.tie), spec.continuation, list(seen.values()))
 
 
 # --- running one case -----------------------------------------------------------------------
