@@ -1,4 +1,4 @@
-"""Wall time of the default test run: serially against pytest-xdist workers, interleaved.
+"""Wall and CPU time of the default test run: serially against pytest-xdist workers, interleaved.
 
 Usage: python benchmarks/test_wall_bench.py [--repeat 2] [--workers 2] [--tree DIR ...]
        [--modes serial,load,loadscope,loadgroup]
@@ -10,16 +10,20 @@ one by one, so a module's fixtures are built on each worker), ``loadscope`` (``-
 loadgroup --no-loadscope-reorder``, as ``make test`` runs now: the tests that share a module
 fixture on one worker, the long ones dealt out first, tests/conftest.py), alternating,
 --repeat times each, and prints the median wall time of each with the load average before
-and after. ``--tree`` runs the tests of another checkout of the project (put first on
-PYTHONPATH, so that its code, not the installed one, is what runs; the case subprocesses
-inherit it): a copy taken with ``git archive`` keeps the figures independent of edits made
-meanwhile. Given more than once, the trees are run in turn (old and new side by side);
+and after, and the median CPU time of each (user plus system time of the pytest process and
+all its descendants: the workers and the ``ssto`` subprocesses; on a loaded machine the
+steadier figure, and on two idle cores the wall time of a balanced ``-n 2`` run is about half
+of it plus the start-up). ``--tree`` runs the tests of another checkout of the project (put
+first on PYTHONPATH, so that its code, not the installed one, is what runs; the case
+subprocesses inherit it): a copy taken with ``git archive`` keeps the figures independent of
+edits made meanwhile. Given more than once, the trees are run in turn (old and new side by side);
 ``--tree DIR:MODES`` runs that tree in its own modes only (such as ``--tree old:load --tree
 new:loadgroup``, each commit as its ``make test`` ran it).
 """
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -33,14 +37,21 @@ def load() -> str:
     return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
-def run(tree: Path, extra: list[str]) -> tuple[float, str]:
+def children_cpu() -> float:
+    """User plus system time of this process's waited-for descendants so far, s."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def run(tree: Path, extra: list[str]) -> tuple[float, float, str]:
+    """Wall and CPU time of one run of the suite, s, and its outcome."""
     env = dict(os.environ, PYTHONPATH=f"{tree}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
-    t0 = time.perf_counter()
+    cpu0, t0 = children_cpu(), time.perf_counter()
     res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
                           *extra], cwd=tree, env=env, capture_output=True, text=True)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, children_cpu() - cpu0
     last = (res.stdout.strip().splitlines() or ["(no output)"])[-1]
-    return wall, f"exit {res.returncode}: {last}"
+    return wall, cpu, f"exit {res.returncode}: {last}"
 
 
 MODES = {"serial": ["-p", "no:xdist"], "load": ["-n", "{w}"],
@@ -65,18 +76,23 @@ def main() -> None:
             name = f"{mode}" if len(trees) == 1 else f"{tree.name} {mode}"
             configs[name] = (tree, [a.format(w=args.workers) for a in MODES[mode]])
     walls: dict[str, list[float]] = {k: [] for k in configs}
+    cpus: dict[str, list[float]] = {k: [] for k in configs}
     print(f"load average before: {load()}", flush=True)
     for k in range(args.repeat):
         for name, (tree, extra) in configs.items():
-            wall, outcome = run(tree, extra)
+            wall, cpu, outcome = run(tree, extra)
             walls[name].append(wall)
-            print(f"run {k + 1} {name}: {wall:.1f} s ({outcome}); load {load()}", flush=True)
+            cpus[name].append(cpu)
+            print(f"run {k + 1} {name}: {wall:.1f} s, CPU {cpu:.1f} s ({outcome}); "
+                  f"load {load()}", flush=True)
     print(f"load average after: {load()}")
     base = statistics.median(next(iter(walls.values())))
+    base_cpu = statistics.median(next(iter(cpus.values())))
     first = next(iter(walls))
     for name, w in walls.items():
-        m = statistics.median(w)
-        print(f"{name:32s} median {m:6.1f} s over {len(w)} runs  ({base / m:.2f}x {first})")
+        m, c = statistics.median(w), statistics.median(cpus[name])
+        print(f"{name:32s} median {m:6.1f} s over {len(w)} runs  ({base / m:.2f}x {first}); "
+              f"CPU {c:6.1f} s ({c / base_cpu:.2f} of {first}'s)")
 
 
 if __name__ == "__main__":

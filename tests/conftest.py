@@ -48,12 +48,41 @@ def _slow_trajectory_cache(tmp_path_factory):
         where.mkdir(exist_ok=True)
     else:
         where = tmp_path_factory.mktemp("ssto-cache")
+    kept = _kept_cache()
+    # the fitted splines (named by the digest of the fit's data and code) kept between runs
+    # too: a fresh run's first process would fit the decks and the atmosphere again
+    try:
+        (where / "splines").symlink_to(kept / "splines", target_is_directory=True)
+    except FileExistsError:  # another worker of the run linked it first
+        pass
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("SSTO_CACHE_DIR", str(where))
         # the compiled functions (named by their source's digest, so safe to share) kept
-        # between sessions and test workers: compiled once per checkout, not per session
-        mp.setenv("SSTO_NATIVE_DIR", str(ROOT / ".pytest_cache" / "ssto-native"))
+        # between sessions, test workers and checkouts: compiled once, not per session
+        mp.setenv("SSTO_NATIVE_DIR", str(kept / "native"))
         yield
+
+
+def _kept_cache() -> Path:
+    """Where the test runs keep what is safe to share, by digest, between runs and checkouts.
+
+    The compiled functions and the fitted splines, which are named by the digest of all they
+    depend on and renamed into place whole (``ssto_cli.numerics.compiled.native``,
+    ``ssto_cli.numerics.spline``): ``$XDG_CACHE_HOME/ssto-cli/tests`` (by default
+    ``~/.cache/ssto-cli/tests``), so that a fresh clone reads what another checkout of the
+    same code compiled; the checkout's ``.pytest_cache`` where that cannot be written.
+    Deleting either is always safe.
+    """
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ssto-cli" / "tests"
+    for where in (base, ROOT / ".pytest_cache" / "ssto-kept"):
+        try:
+            for part in ("native", "splines"):
+                (where / part).mkdir(parents=True, exist_ok=True)
+            if os.access(where / "native", os.W_OK) and os.access(where / "splines", os.W_OK):
+                return where
+        except OSError:
+            continue
+    return where
 
 
 # The tests, or the groups of tests sharing a module fixture (named by one member), that take

@@ -242,18 +242,19 @@ def test_cli_plots_what_the_results_support(tmp_path):
 
 def test_real_reduce_results_through_the_cli(tmp_path):
     """Two real `ssto reduce` runs of the quick case (orders 0 and 1): same vehicle and final
-    Mach, fuel within 1 % of each other, on the 1 g limit for most of the ascent."""
-    import subprocess
-    import sys
+    Mach, fuel within 1 % of each other, on the 1 g limit for most of the ascent.
 
+    The commands run in this process (CliRunner): the test is about the results and their
+    comparison, not the process (tests/test_cli.py runs the real `ssto` process)."""
     files = []
     for order in ("0", "1"):
         out = tmp_path / f"r{order}.h5"
-        subprocess.run([sys.executable, "-m", "ssto_cli", "reduce", str(QUICK), "--order", order,
-                        "--steps", "40", "--out", str(out), "--quiet"], check=True, timeout=300)
+        run = runner.invoke(app, ["reduce", str(QUICK), "--order", order, "--steps", "40",
+                                  "--out", str(out), "--quiet"])
+        assert run.exit_code == 0, run.output
         files.append(str(out))
-    res = subprocess.run([sys.executable, "-m", "ssto_cli", "compare", *files, "--json"],
-                         capture_output=True, text=True, timeout=120, check=True)
+    res = runner.invoke(app, ["compare", *files, "--json"])
+    assert res.exit_code == 0, res.output
     rows = json.loads(res.stdout)["rows"]
     assert [r["comparable"] for r in rows] == [True, True]
     assert abs(rows[1]["fuel_difference_pct"]) < 1.0

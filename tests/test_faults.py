@@ -347,10 +347,11 @@ def two_case_sweep(tmp_path: Path, command: str, more: str) -> tuple[Path, Path]
 
 
 def test_a_sweep_reruns_a_case_whose_result_is_damaged(tmp_path):
+    # the sweeps run in this process (CliRunner), their cases as the processes they always
+    # are: the test is about the damaged result, not the sweep's own process (section 6 is)
     sweep, out = two_case_sweep(tmp_path, "reduce", 'options: ["--steps", "40"]\n')
-    first = subprocess.run([*SSTO, "sweep", str(sweep), "--out", str(out), "--jobs", "2"],
-                           capture_output=True, text=True, timeout=300)
-    assert first.returncode == 0, first.stderr
+    first = runner.invoke(app, ["sweep", str(sweep), "--out", str(out), "--jobs", "2"])
+    assert first.exit_code == 0, first.output
     damaged, kept = sorted((out / "results").glob("*.h5"))
     data = bytearray(damaged.read_bytes())
     data[len(data) // 2:len(data) // 2 + 4096] = bytes(4096)  # a block of zeros inside
@@ -359,9 +360,8 @@ def test_a_sweep_reruns_a_case_whose_result_is_damaged(tmp_path):
         from ssto_cli.io.results import read_result
 
         read_result(damaged)
-    again = subprocess.run([*SSTO, "sweep", str(sweep), "--out", str(out), "--jobs", "2"],
-                           capture_output=True, text=True, timeout=300)
-    assert again.returncode == 0, again.stderr
+    again = runner.invoke(app, ["sweep", str(sweep), "--out", str(out), "--jobs", "2"])
+    assert again.exit_code == 0, again.output
     said = "".join(again.stderr.split())  # the console wraps lines at its width
     assert f"results/{damaged.name}isdamaged" in said and "runningthecaseagain" in said
     assert "(1 done in an earlier run)" in again.stderr

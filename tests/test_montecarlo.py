@@ -302,7 +302,10 @@ def test_a_campaign_to_orbit_carries_the_climb_out_figures(tmp_path):
     case_file.write_text(orbit_quick.read_text().replace(
         "../vehicles/", str(CONFIGS / "vehicles") + "/") + _ORBIT_DISPERSIONS)
     out = tmp_path / "mc"
-    res = runner.invoke(app, ["montecarlo", str(case_file), "--runs", "2", "--seed", "1",
+    # one dispersed run: each run's checks below are of that run alone, and every climb-out
+    # flown here (the campaign's nominal, its run, the nominal again) costs seconds of
+    # `coast_apogee` calls
+    res = runner.invoke(app, ["montecarlo", str(case_file), "--runs", "1", "--seed", "1",
                               "--steps", "40", "--out", str(out), "--json"])
     assert res.exit_code == 0, res.output
     s = json.loads(res.stdout)
@@ -317,7 +320,7 @@ def test_a_campaign_to_orbit_carries_the_climb_out_figures(tmp_path):
     assert abs(s["nominal"]["apogee_error_m"]) < 1852.0
     with (out / "runs.csv").open() as f:
         rows = list(csv.DictReader(f))
-    assert len(rows) == 2
+    assert len(rows) == 1
     for row in rows:
         assert row["end"] == "orbit" and row["success"] == "True"
         assert abs(float(row["apogee_error_m"])) < 1852.0

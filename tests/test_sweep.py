@@ -393,11 +393,13 @@ def read_summary(directory: Path) -> list[dict[str, str]]:
 
 
 def test_a_failing_case_does_not_stop_the_others(tmp_path):
-    # M 26 is beyond the slow manifold (it ends near M 24): that reduce run exits 1
+    # M 26 is beyond the slow manifold (it ends near M 24): that reduce run exits 1. The sweep
+    # and `show` run in this process (CliRunner), the cases as their own processes: the
+    # sweep's process is the interrupted and the Dask sweeps' subject, below
     path = sweep_file(tmp_path, REDUCE_TWO)
     out = tmp_path / "out"
-    res = ssto("sweep", str(path), "--out", str(out), "--jobs", "2")
-    assert res.returncode == 1, res.stderr
+    res = runner.invoke(app, ["sweep", str(path), "--out", str(out), "--jobs", "2"])
+    assert res.exit_code == 1, res.output
     rows = read_summary(out)
     assert [r["status"] for r in rows] == ["ok", "failed"]
     assert float(rows[0]["fuel_to_mach21_kg"]) == pytest.approx(60_000, rel=0.02)
@@ -408,8 +410,8 @@ def test_a_failing_case_does_not_stop_the_others(tmp_path):
         assert h5["cases/fuel_to_mach21_kg"][0] == pytest.approx(60_000, rel=0.02)
         assert h5.attrs["command"] == "reduce"
     # the ok case's result is a real reduce result of the resolved case
-    show = ssto("show", str(out / rows[0]["result"]), "--json")
-    assert '"kind": "reduce"' in show.stdout
+    show = runner.invoke(app, ["show", str(out / rows[0]["result"]), "--json"])
+    assert show.exit_code == 0 and '"kind": "reduce"' in show.stdout
 
 
 def test_interrupted_sweep_reruns_only_what_is_not_finished(tmp_path):
