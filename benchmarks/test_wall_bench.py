@@ -1,7 +1,7 @@
 """Wall and CPU time of the default test run: serially against pytest-xdist workers, interleaved.
 
 Usage: python benchmarks/test_wall_bench.py [--repeat 2] [--workers 2] [--tree DIR ...]
-       [--modes serial,load,loadscope,loadgroup]
+       [--modes serial,load,loadscope,loadgroup] [--cold]
 
 Runs the default suite (``pytest -q``, the slow cases deselected as in ``make test``) in each
 of the chosen modes: ``serial`` (``-p no:xdist``), ``load`` (``-n WORKERS``: tests dealt out
@@ -18,15 +18,21 @@ first on PYTHONPATH, so that its code, not the installed one, is what runs; the 
 subprocesses inherit it): a copy taken with ``git archive`` keeps the figures independent of
 edits made meanwhile. Given more than once, the trees are run in turn (old and new side by side);
 ``--tree DIR:MODES`` runs that tree in its own modes only (such as ``--tree old:load --tree
-new:loadgroup``, each commit as its ``make test`` ran it).
+new:loadgroup``, each commit as its ``make test`` ran it). ``--cold`` runs each as a fresh
+clone on a fresh machine would (as CI does): ``XDG_CACHE_HOME`` an empty directory of the run's
+own, and the tree's ``.pytest_cache`` (where earlier versions kept the compiled functions) and
+``tests/__pycache__`` (the rewritten test modules) deleted first; without it, what the
+runs keep between them is kept (warm).
 """
 
 import argparse
 import os
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -43,13 +49,18 @@ def children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def run(tree: Path, extra: list[str]) -> tuple[float, float, str]:
+def run(tree: Path, extra: list[str], cold: bool) -> tuple[float, float, str]:
     """Wall and CPU time of one run of the suite, s, and its outcome."""
     env = dict(os.environ, PYTHONPATH=f"{tree}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
-    cpu0, t0 = children_cpu(), time.perf_counter()
-    res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                          *extra], cwd=tree, env=env, capture_output=True, text=True)
-    wall, cpu = time.perf_counter() - t0, children_cpu() - cpu0
+    with tempfile.TemporaryDirectory(prefix="test-wall-cache-") as fresh:
+        if cold:
+            env["XDG_CACHE_HOME"] = fresh
+            for kept in (tree / ".pytest_cache", tree / "tests" / "__pycache__"):
+                shutil.rmtree(kept, ignore_errors=True)
+        cpu0, t0 = children_cpu(), time.perf_counter()
+        res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                              *extra], cwd=tree, env=env, capture_output=True, text=True)
+        wall, cpu = time.perf_counter() - t0, children_cpu() - cpu0
     last = (res.stdout.strip().splitlines() or ["(no output)"])[-1]
     return wall, cpu, f"exit {res.returncode}: {last}"
 
@@ -65,6 +76,8 @@ def main() -> None:
     ap.add_argument("--workers", default="2")
     ap.add_argument("--tree", action="append")
     ap.add_argument("--modes", default="serial,load,loadscope")
+    ap.add_argument("--cold", action="store_true",
+                    help="each run with empty caches, as a fresh clone on a fresh machine")
     args = ap.parse_args()
     trees = []
     for spec in args.tree or [str(ROOT)]:
@@ -77,10 +90,11 @@ def main() -> None:
             configs[name] = (tree, [a.format(w=args.workers) for a in MODES[mode]])
     walls: dict[str, list[float]] = {k: [] for k in configs}
     cpus: dict[str, list[float]] = {k: [] for k in configs}
-    print(f"load average before: {load()}", flush=True)
+    print(f"load average before: {load()}" + (" (cold: empty caches)" if args.cold else ""),
+          flush=True)
     for k in range(args.repeat):
         for name, (tree, extra) in configs.items():
-            wall, cpu, outcome = run(tree, extra)
+            wall, cpu, outcome = run(tree, extra, args.cold)
             walls[name].append(wall)
             cpus[name].append(cpu)
             print(f"run {k + 1} {name}: {wall:.1f} s, CPU {cpu:.1f} s ({outcome}); "
