@@ -24,16 +24,49 @@ def test_native_is_the_virtual_machine_in_c(tmp_path):
     compiled = native(fn, tmp_path)
     if compiled is fn:
         pytest.skip("no C compiler")
-    (library,) = tmp_path.iterdir()
-    assert library.suffix == ".so"
+    (library,) = tmp_path.glob("*.so")
     rng = np.random.default_rng(1)
     x, y = rng.uniform(0.5, 3.0, 200), rng.uniform(0.1, 20.0, 200)
     vm, c = Compiled(fn.map(200)), Compiled(compiled.map(200))
     assert np.array_equal(vm.first(x, y), c.first(x, y))
     stamp = library.stat().st_mtime_ns
     again = native(_function(), tmp_path)  # a later process: the same library, not rebuilt
-    assert again is not fn and [p.name for p in tmp_path.iterdir()] == [library.name]
+    assert again is not fn and [p.name for p in tmp_path.glob("*.so")] == [library.name]
     assert library.stat().st_mtime_ns == stamp
+    # beside it only its lock file: no partial library left over
+    assert sorted(p.name for p in tmp_path.iterdir()) == [library.stem + ".lock", library.name]
+
+
+def test_a_library_asked_for_at_once_is_compiled_once(tmp_path, monkeypatch):
+    """Two callers needing the same library at the same time: the second waits for the first
+    one's compilation and loads its library instead of compiling it again."""
+    import shutil
+    import threading
+
+    cc = shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    log = tmp_path / "compilations"
+    wrapper = tmp_path / "cc-logged"
+    # a slow compiler, so that the second caller arrives while the first one compiles
+    wrapper.write_text(f'#!/bin/sh\necho "$@" >> {log}\nsleep 1\nexec {cc} "$@"\n')
+    wrapper.chmod(0o755)
+    monkeypatch.setenv("CC", str(wrapper))
+    where = tmp_path / "native"
+    found: list[ca.Function] = []
+    callers = [threading.Thread(target=lambda: found.append(native(_function(), where)))
+               for _ in range(2)]
+    for caller in callers:
+        caller.start()
+    for caller in callers:
+        caller.join()
+    assert len(log.read_text().splitlines()) == 1
+    assert len(found) == 2 and all(isinstance(f, ca.Function) for f in found)
+    assert len(list(where.glob("*.so"))) == 1
+    x, y = 1.7, 3.0
+    assert [float(v) for v in found[0](x, y)[0].full().ravel()] == \
+        [float(v) for v in found[1](x, y)[0].full().ravel()] == \
+        [float(v) for v in _function()(x, y)[0].full().ravel()]
 
 
 def test_native_without_directory_or_compiler_is_the_function(tmp_path, monkeypatch):

@@ -21,7 +21,8 @@ import shutil
 import struct
 import subprocess
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 import casadi as ca
@@ -72,8 +73,10 @@ def native(function: ca.Function, directory: Path | None, key: str | None = None
     (``casadi.external``) in about a millisecond; otherwise CasADi generates the function's C source
     (``CodeGenerator``) and the C compiler (``$CC``, else ``cc``) compiles it with
     :data:`NATIVE_FLAGS`, written under a temporary name and renamed into place (a
-    concurrent process sees a whole library or none). The values are CasADi's virtual
-    machine's: the same operations in the same order, in C.
+    concurrent process sees a whole library or none); one process at a time generates and
+    compiles a given library, the others that need it meanwhile wait and load it
+    (:func:`_compiling`). The values are CasADi's virtual machine's: the same operations in
+    the same order, in C.
 
     With ``key`` the library is named by it instead of the serialized form: a digest of
     everything that determines the function, which the caller vouches for (:func:`load_native`
@@ -93,24 +96,54 @@ def native(function: ca.Function, directory: Path | None, key: str | None = None
                            else b"key\0" + key.encode(), directory)
         if library.exists():
             return ca.external(name, str(library))
-        with tempfile.TemporaryDirectory() as tmp:
-            gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-            gen.add(function)
-            gen.generate(tmp + os.sep)
-            source = Path(tmp, f"{name}.c")
-            if not library.exists():
-                directory.mkdir(parents=True, exist_ok=True)
-                fd, partial = tempfile.mkstemp(dir=directory, suffix=".so.partial")
-                os.close(fd)
-                try:
-                    subprocess.run([compiler, *NATIVE_FLAGS, str(source), "-o", partial, "-lm"],
-                                   check=True, capture_output=True, timeout=120)
-                    os.replace(partial, library)
-                finally:
-                    Path(partial).unlink(missing_ok=True)
+        directory.mkdir(parents=True, exist_ok=True)
+        with _compiling(library):
+            if not library.exists():  # not made by another process while this one waited
+                _compile(function, compiler, library)
         return ca.external(name, str(library))
     except (OSError, subprocess.SubprocessError, RuntimeError):
         return function
+
+
+@contextmanager
+def _compiling(library: Path) -> Iterator[None]:
+    """Held while ``library`` is generated and compiled: one process at a time does it.
+
+    An exclusive ``flock`` on ``library``'s ``.lock`` file beside it (left in place: a lock
+    file removed while another process waits on it would let a third one compile beside it).
+    Processes that need the same library at once (the jobs of a sweep, the workers of a test
+    run, their first case each) wait for the first one's compilation, seconds of CPU for the
+    larger functions, instead of each doing it again. Without ``fcntl`` (not POSIX), no lock.
+    """
+    try:
+        import fcntl
+    except ImportError:
+        yield
+        return
+    with open(library.with_suffix(".lock"), "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def _compile(function: ca.Function, compiler: str, library: Path) -> None:
+    """CasADi's C source of ``function`` compiled into ``library``, renamed into place whole."""
+    name = function.name()
+    with tempfile.TemporaryDirectory() as tmp:
+        gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        gen.add(function)
+        gen.generate(tmp + os.sep)
+        source = Path(tmp, f"{name}.c")
+        fd, partial = tempfile.mkstemp(dir=library.parent, suffix=".so.partial")
+        os.close(fd)
+        try:
+            subprocess.run([compiler, *NATIVE_FLAGS, str(source), "-o", partial, "-lm"],
+                           check=True, capture_output=True, timeout=120)
+            os.replace(partial, library)
+        finally:
+            Path(partial).unlink(missing_ok=True)
 
 
 class Compiled:
