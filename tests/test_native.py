@@ -61,7 +61,7 @@ def test_slow_control_in_c_is_the_slow_control_in_the_vm(paper_case, paper_model
     vm, c = found.values()
     assert vm == c and vm.flight == c.flight
     if any(tmp_path.iterdir()):
-        assert [p.name for p in (tmp_path / "native").iterdir()][0].startswith("slow_objective")
+        assert [p.name for p in (tmp_path / "native").iterdir()][0].startswith("slow_eq21")
 
 
 def test_slow_control_library_is_found_by_the_models_digest(paper_case, paper_model,
@@ -74,7 +74,7 @@ def test_slow_control_library_is_found_by_the_models_digest(paper_case, paper_mo
     monkeypatch.setenv(cache.CACHE_ENV, str(tmp_path))
     slow._COMPILED.clear()
     first = slow._compiled_objective(paper_model)
-    if not any((tmp_path / "native").glob("slow_objective-*.so")):
+    if not any((tmp_path / "native").glob("slow_eq21-*.so")):
         slow._COMPILED.clear()
         pytest.skip("no C compiler")
     slow._COMPILED.clear()

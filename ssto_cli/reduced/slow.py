@@ -36,7 +36,7 @@ import numpy as np
 from ssto_cli.model.case import Constraints
 from ssto_cli.model.dynamics import LEVEL_FLIGHT_STEPS, AscentModel
 from ssto_cli.model.vehicle.propulsion import propellant_mass_flow, total_thrust
-from ssto_cli.numerics.compiled import Vectorized, load_native
+from ssto_cli.numerics.compiled import Vectorized, load_native, native
 from ssto_cli.numerics.spline import local_forms
 from ssto_cli.results.figures import ACTIVE_FRACTION
 
@@ -99,6 +99,9 @@ its value."""
 
 _COMPILED: dict[int, tuple[AscentModel, Vectorized]] = {}
 
+_NATIVE_NAME = "slow_eq21"
+"""The compiled Eq. (21)'s name, and its library's in the cache (with the model's digest)."""
+
 
 def _compiled_objective(model: AscentModel) -> Vectorized:
     """Eq. (21) in level flight at an altitude, a slow state and a throttle setting.
@@ -123,7 +126,7 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
 
     directory = native_directory()
     digest = None if directory is None else _model_digest(model)
-    loaded = None if digest is None else load_native("slow_objective", digest, directory)
+    loaded = None if digest is None else load_native(_NATIVE_NAME, digest, directory)
     fn = Vectorized(loaded) if loaded is not None else _built_objective(model, directory,
                                                                          digest)
     if len(_COMPILED) >= 8:
@@ -146,17 +149,38 @@ def _model_digest(model: AscentModel) -> str | None:
         data = pickle.dumps(model, protocol=4)
     except (pickle.PicklingError, TypeError, AttributeError):
         return None
-    h = hashlib.sha256(b"slow_objective\0" + code_digest().encode())
+    h = hashlib.sha256(_NATIVE_NAME.encode() + b"\0" + code_digest().encode())
     h.update(data)
     return h.hexdigest()
 
 
 def _built_objective(model: AscentModel, directory: Path | None, digest: str | None
                      ) -> Vectorized:
-    """The expressions of :func:`_compiled_objective`, compiled into ``directory``."""
-    symbols = [ca.SX.sym(n) for n in _INPUTS]
-    h, energy, mass, eta_ab, eta_r, mode = symbols[:6]
-    limits = symbols[6:]
+    """The expressions of :func:`_compiled_objective`, compiled into ``directory``.
+
+    One SX function per engine mode (that mode's decks only), joined by a CasADi switch on
+    the mode's input (``Function.conditional``), so a point evaluates its own mode's decks
+    and not every mode's: the values are those of one function selecting the mode's deck
+    values (``if_else``), bit for bit, with a tenth fewer instructions a point.
+    """
+    symbols = [ca.MX.sym(n) for n in _INPUTS]
+    branches = [_mode_function(model, k) for k in range(len(model.vehicle.engine.modes))]
+    switch = ca.Function.conditional("slow_modes", branches, branches[-1])
+    mode = _INPUTS.index("mode")
+    out = switch(symbols[mode], *symbols[:mode], *symbols[mode + 1:])
+    fn = ca.Function(_NATIVE_NAME, symbols, [out])
+    return Vectorized(native(fn, directory, digest))
+
+
+def _mode_function(model: AscentModel, mode: int) -> ca.Function:
+    """Eq. (21) of :func:`_compiled_objective` for engine mode ``mode`` (SX).
+
+    Its inputs are :data:`_INPUTS` but the mode, its output the rows :data:`_OUTPUTS`.
+    """
+    names = [n for n in _INPUTS if n != "mode"]
+    symbols = [ca.SX.sym(n) for n in names]
+    h, energy, mass, eta_ab, eta_r = symbols[:5]
+    limits = symbols[5:]
     engine = model.vehicle.engine
     rocket = model.vehicle.rocket
     aero = model.vehicle.aero
@@ -169,11 +193,8 @@ def _built_objective(model: AscentModel, directory: Path | None, digest: str | N
         need = ca.if_else(real, mass * (model.mu / r**2 - v**2 / r), 0.0)
         fc = model.flight_condition(v, r)
         heating = model.heating_from_density(fc.density, v)
-        t_max, isp = ca.SX(0.0), ca.SX(0.0)
-        for k in range(len(engine.modes)):
-            on = mode == k
-            t_max = ca.if_else(on, engine.max_thrust(fc.mach, fc.altitude, k), t_max)
-            isp = ca.if_else(on, engine.specific_impulse(fc.mach, fc.altitude, k), isp)
+        t_max = engine.max_thrust(fc.mach, fc.altitude, mode)
+        isp = engine.specific_impulse(fc.mach, fc.altitude, mode)
     thrust = total_thrust(eta_ab, t_max, eta_r, rocket.max_thrust)
     mdot = propellant_mass_flow(eta_ab, t_max, isp, eta_r, rocket.max_thrust,
                                 rocket.specific_impulse, model.g0)
@@ -192,8 +213,7 @@ def _built_objective(model: AscentModel, directory: Path | None, digest: str | N
         feasible = ca.logic_and(feasible, ca.logic_or(ca.logic_not(on), value <= limit))
     out = ca.vertcat(j, alpha, axial, normal, reach, lift, drag, thrust, mdot, isp, v,
                      fc.mach, fc.dynamic_pressure, heating, feasible)
-    return Vectorized.from_expressions("slow_objective", symbols, [out],
-                                       native_directory=directory, native_key=digest)
+    return ca.Function(f"slow_mode{mode}", symbols, [ca.cse(out)])
 
 
 class _Grid:
