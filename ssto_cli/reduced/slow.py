@@ -27,6 +27,7 @@ from __future__ import annotations
 import hashlib
 import pickle
 from dataclasses import dataclass, field
+from functools import cache
 from itertools import accumulate
 from pathlib import Path
 
@@ -295,22 +296,24 @@ class _Points:
     """
 
     PAD = 8
-    """The compiled call takes a multiple of PAD points (one CasADi map per size)."""
+    """With ``pad`` the compiled call takes a multiple of PAD points (one CasADi map per size:
+    the coarse grids' screened sizes vary); without, the points as they are (the zooms' are
+    multiples of :data:`ZOOM_POINTS`)."""
 
-    def __init__(self, model: AscentModel, constraints: Constraints, h: np.ndarray,
-                 owner: np.ndarray, searches: np.ndarray, at: np.ndarray | None = None
+    def __init__(self, fn: Vectorized, limits: np.ndarray, h: np.ndarray, owner: np.ndarray,
+                 searches: np.ndarray, at: np.ndarray | None = None, pad: bool = True
                  ) -> None:
+        """``fn`` the model's :func:`_compiled_objective`, ``limits`` :func:`_limits`."""
         self.h, self.at = h, at
         if at is not None:
             h, owner = h[at], owner[at]
         n = h.size
-        fn = _compiled_objective(model)
-        size = max(-(-n // self.PAD) * self.PAD, self.PAD)
+        size = max(-(-n // self.PAD) * self.PAD, self.PAD) if pad or not n else n
         x = fn.inputs(size)
         x[0, :n] = h
         x[1:6, :n] = searches[:, owner]
         x[:6, n:] = x[:6, :1] if n else 0.0  # padding (discarded)
-        x[6:] = _limits(constraints)
+        x[6:] = limits
         self.values = values = fn.evaluate(size)[:, :n]
         # a feasible J is finite, so the feasible points are those above -inf
         j = np.where(values[_FEASIBLE] > 0.5, values[0], -np.inf)
@@ -333,8 +336,8 @@ class _Points:
     def flight_at(self, i: int) -> dict[str, float]:
         """The flight at point ``i`` (:attr:`SlowControl.flight`, with the altitude)."""
         k = i if self.at is None else int(np.searchsorted(self.at, i))  # its column
-        flight = {key: float(v) for key, v in zip(_OUTPUTS[:_FEASIBLE],
-                                                   self.values[:_FEASIBLE, k], strict=True)}
+        flight = dict(zip(_OUTPUTS[:_FEASIBLE], self.values[:_FEASIBLE, k].tolist(),
+                          strict=True))
         flight["altitude"] = float(self.h[i])
         return flight
 
@@ -369,7 +372,7 @@ def objective_grid(
     """
     h = np.asarray(h, float)
     flat = h.ravel()
-    p = _Points(model, constraints, flat, np.zeros(flat.shape, int),
+    p = _Points(_compiled_objective(model), _limits(constraints), flat, np.zeros(flat.shape, int),
                 np.array([[energy], [mass], [eta_ab], [eta_r], [float(mode)]]))
     return (p.column("objective").reshape(h.shape), p.column("alpha").reshape(h.shape),
             p.ok.reshape(h.shape))
@@ -403,6 +406,14 @@ ZOOM_POINTS = 41
 """Points of each of the two zooms around a local maximum of the coarse grid."""
 
 
+@cache
+def _steps(num: int) -> np.ndarray:
+    """``numpy.arange(num, dtype=float)``, read-only."""
+    k = np.arange(num, dtype=float)
+    k.setflags(write=False)
+    return k
+
+
 def _linspace_rows(a: np.ndarray, b: np.ndarray, num: int) -> np.ndarray:
     """``numpy.linspace(a, b, num, axis=1)`` without its per-call overhead.
 
@@ -411,7 +422,7 @@ def _linspace_rows(a: np.ndarray, b: np.ndarray, num: int) -> np.ndarray:
     """
     delta = b - a
     step = delta / (num - 1)
-    k = np.arange(num, dtype=float)
+    k = _steps(num)
     if (step == 0).any():
         out = (k / (num - 1)) * delta[:, None] + a[:, None]
     else:
@@ -456,7 +467,8 @@ def _best_on_grids(model: AscentModel, constraints: Constraints,
         grid, mu_r, density = (np.concatenate([getattr(g, k) for g in parts])
                                for k in ("h", "mu_r", "density"))
     owner_of = np.arange(n).repeat([s.samples for s in searches])
-    coarse = _Points(model, constraints, grid, owner_of, par,
+    fn, limits = _compiled_objective(model), _limits(constraints)
+    coarse = _Points(fn, limits, grid, owner_of, par,
                      _screened(model, constraints, mu_r, density, par[0][owner_of]))
     ok = coarse.ok
     jm = coarse.objective
@@ -484,7 +496,7 @@ def _best_on_grids(model: AscentModel, constraints: Constraints,
         fine = _linspace_rows(np.array([a[r] for r in rows]), np.array([b[r] for r in rows]),
                               ZOOM_POINTS)
         z_owner = np.array([owner[r] for r in rows]).repeat(ZOOM_POINTS)
-        zoom = _Points(model, constraints, fine.ravel(), z_owner, par)
+        zoom = _Points(fn, limits, fine.ravel(), z_owner, par, pad=False)
         rounds.append(zoom)
         # each bracket's best point (the first of equals), -inf where none is feasible
         at = np.arange(len(rows)) * ZOOM_POINTS + zoom.objective.reshape(fine.shape).argmax(1)
@@ -597,6 +609,19 @@ class SearchRequest:
     candidates: list[tuple[float, float, int]] | None = None
 
 
+@cache
+def _plan(candidates: tuple[tuple[float, float, int], ...], rocket_later: bool
+          ) -> tuple[list[tuple[float, float, int]], list[tuple[float, float, int]]]:
+    """The settings searched first and those searched after (:func:`search_slow_controls`).
+
+    The candidates in order of eta_r, then of eta_ab downwards; with ``rocket_later`` the
+    settings without the rocket first and the others after, else all of them first.
+    """
+    settings = sorted(candidates, key=lambda c: (c[1], -c[0]))
+    first = [c for c in settings if not rocket_later or c[1] == 0]
+    return first, [c for c in settings if c not in first]
+
+
 def search_slow_controls(model: AscentModel, constraints: Constraints,
                          requests: list[SearchRequest]) -> list[SlowControl | None]:
     """:func:`slow_control` for each request (None where nothing is feasible), together.
@@ -609,11 +634,9 @@ def search_slow_controls(model: AscentModel, constraints: Constraints,
     # the air-breather alone first; rocket settings only where Eq. (22) may call for them
     plans = []
     for q in requests:
-        settings = sorted(q.candidates if q.candidates is not None else _candidates(n_modes),
-                          key=lambda c: (c[1], -c[0]))
-        first = [c for c in settings if q.candidates is not None or c[1] == 0]
-        plans.append((first, [c for c in settings if c not in first],
-                      _search_range(model, q.energy, q.altitude_range)))
+        first, then = (_plan(tuple(map(tuple, q.candidates)), False) if q.candidates is not None
+                       else _plan(tuple(_candidates(n_modes)), True))
+        plans.append((first, then, _search_range(model, q.energy, q.altitude_range)))
 
     def run(tasks: list[tuple[int, tuple[float, float, int]]]) -> list[SlowControl | None]:
         return _best_on_grids(model, constraints, [
