@@ -142,6 +142,9 @@ parameters:
      "constraints.heating.limit", "positive"),
     ("command: reduce\nparameters:\n  constraints.heating: ['1 Pa']\n",
      "parameters.constraints.heating", "section"),
+    # a union's tag is no field (it once read as the section before it)
+    ("command: reduce\nparameters:\n  initial.vehicle-file: ['1 Pa']\n",
+     "parameters.initial.vehicle-file", "unknown path: no field 'vehicle-file' in initial"),
     ("command: launch\nparameters:\n  constraints.heating.limit: ['400 BTU/ft**2/s']\n",
      "command", "expected 'optimize', 'reduce' or 'guide'"),
     ("command: reduce\noptions: ['--order', '7']\nparameters:\n  target.final_mach: [21]\n",

@@ -92,8 +92,8 @@ from ssto_cli.batch.lock import sweep_lock
 from ssto_cli.io.cases import CaseError, parse_case_text, read_yaml_file
 from ssto_cli.io.digest import canonical_case, canonical_digest, case_digest
 from ssto_cli.io.outputs import remove_stale_temporaries, temporary_path
-from ssto_cli.io.schema import CaseConfig, _allowed_keys, _walk, short_repr, validation_problems
-from ssto_cli.model.units import UnitError, magnitude_in
+from ssto_cli.io.schema import CaseConfig, _allowed_keys, short_repr, validation_problems
+from ssto_cli.model.units import magnitude_in
 from ssto_cli.runtime import PARENT_ENV
 
 __all__ = [
@@ -251,7 +251,7 @@ def _in_unit_of(start: Any, value: Any) -> float:
                          f"got {short_repr(value)}")
     try:
         number = magnitude_in(str(value), unit) if unit else float(value)
-    except (UnitError, ValueError) as exc:
+    except ValueError as exc:  # a UnitError too
         raise ValueError(f"{exc}; expected the dimension of from ({short_repr(start)})"
                          if unit else "expected a bare number, as from is") from None
     if not math.isfinite(number):
@@ -311,17 +311,18 @@ class SweepRange(BaseModel):
 def _case_field(dotted: str) -> str:
     """``dotted`` if it names a field of a case file (``ValueError`` saying why not).
 
-    The case schema's own walk (:func:`ssto_cli.io.schema._walk`) follows the path.
+    Each part must be a field of the section before it (:func:`ssto_cli.io.schema._allowed_keys`,
+    the case schema's own list), and the last must not be a section.
     """
     parts = tuple(dotted.split("."))
-    for k in range(1, len(parts) + 1):
-        if (found := _walk(CaseConfig, parts[:k])) is None:
-            keys, where = _allowed_keys(CaseConfig, parts[:k - 1]), ".".join(parts[:k - 1])
-            raise ValueError(f"unknown path: no field {parts[k - 1]!r} in {where or 'a case file'}"
+    for k, part in enumerate(parts):
+        if part not in (keys := _allowed_keys(CaseConfig, parts[:k]) or []):
+            where = ".".join(parts[:k]) or "a case file"
+            raise ValueError(f"unknown path: no field {part!r} in {where}"
                              + (f"; expected one of {', '.join(keys)}" if keys else ""))
-    if found[0] is not None:  # a model: its fields are the fields
+    if fields := _allowed_keys(CaseConfig, parts):  # a section: its fields are the fields
         raise ValueError("names a section, not a field; expected one of " + ", ".join(
-            f"{dotted}.{f}" for f in sorted(found[0].model_fields)))
+            f"{dotted}.{f}" for f in fields))
     return dotted
 
 
@@ -359,8 +360,7 @@ class SweepFile(BaseModel):
 
     @field_validator("parameters")
     @classmethod
-    def _cases(cls, parameters: dict[str, list[Any]], info: ValidationInfo
-               ) -> dict[str, list[Any]]:
+    def _cases(cls, parameters: dict[str, list[Any]], info: ValidationInfo) -> Any:
         lengths = [len(v) for v in parameters.values()]
         if info.data.get("combine") == "zip" and len(set(lengths)) > 1:
             raise ValueError("combine: zip needs lists of one length; got " + ", ".join(
@@ -369,13 +369,11 @@ class SweepFile(BaseModel):
             raise ValueError(f"{math.prod(lengths)} cases; expected at most {_MAX_CASES}")
         return parameters
 
-    def problems(self, base: dict[str, Any], check_options: OptionsChecker | None
-                 ) -> list[tuple[str, str]]:
+    def problems(self, base: dict[str, Any], check: OptionsChecker | None) -> list[tuple[str, str]]:
         """``(field, message)`` of what needs the base case or the command's parser to check."""
         problems = [("options", f"{o} is set by the sweep itself; expected only the command's "
-                     "other options") for o in self.options if o.split("=", 1)[0] in
-                    _RESERVED_OPTIONS]
-        if not problems and check_options and (why := check_options(self.command, self.options)):
+                     "other options") for o in self.options if o.split("=")[0] in _RESERVED_OPTIONS]
+        if not problems and check and (why := check(self.command, self.options)):
             problems.append(("options", why))
         for target, source in self.tie.items():
             why = ("the field is also swept; expected either a parameter or a tie"
@@ -416,9 +414,9 @@ def load_sweep(path: Path | str, check_options: OptionsChecker | None = None) ->
     # the ranges are lists by now (_Values)
     parameters: dict[str, list[Any]] = dict(spec.parameters)  # type: ignore[arg-type]
     lengths = [len(v) for v in parameters.values()]
-    # snake order: consecutive cases are neighbours
-    grid = [(i,) * len(lengths) for i in range(lengths[0])] if spec.combine == "zip" else _snake(
-        lengths)
+    # product: in snake order (consecutive cases are neighbours); zip: the lists' diagonal
+    grid = _snake(lengths) if spec.combine == "product" else [(i,) * len(lengths) for i in range(
+        lengths[0])]
     seen: dict[str, SweepCase] = {}  # the cases by their digests
     taken: set[str] = set()
     for index, idx in enumerate(grid):
