@@ -43,6 +43,7 @@ from ssto_cli import ocp
 from ssto_cli.model import orbit
 from ssto_cli.model.case import Case
 from ssto_cli.model.dynamics import AscentModel
+from ssto_cli.numerics.roots import brentq_root
 from ssto_cli.numerics.spline import local_forms
 from ssto_cli.results.figures import ConstraintArc, active_flags, constraint_arcs
 
@@ -292,9 +293,8 @@ def _altitude_on_q(model: AscentModel, speed: float, q: float, lo: float, hi: fl
         return lo
     if f(hi) > 0:
         return hi
-    from scipy.optimize import brentq  # its import costs more than a warm start's build
-
-    return brentq(f, lo, hi, xtol=1.0)
+    # scipy.optimize.brentq's iterates, bit for bit, without importing scipy.optimize
+    return brentq_root(f, lo, hi, xtol=1.0)
 
 
 def initial_guess(
