@@ -41,8 +41,8 @@ VERSIONS: dict[str, tuple[str | None, dict[str, tuple[str, ...]]]] = {
     "now": (None, {
         "ssto_cli/batch/sweep.py": (
             "_RESERVED_OPTIONS", "_MAX_CASES", "_NUMBER", "_get", "_set", "_snake",
-            "OptionsChecker", "_in_unit_of", "_End", "SweepRange", "_case_field", "_CaseField",
-            "_Values", "SweepFile", "load_sweep"),
+            "OptionsChecker", "_in_unit_of", "_end", "_End", "SweepRange", "_case_field",
+            "_CaseField", "_Values", "SweepFile", "load_sweep"),
         "ssto_cli/cli.py": ("_check_command_options",)}),
 }
 """Each version: its git revision (None: the working tree) and the definitions counted."""

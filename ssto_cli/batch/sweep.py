@@ -259,7 +259,14 @@ def _in_unit_of(start: Any, value: Any) -> float:
     return number
 
 
-_End = Annotated[Any, WithJsonSchema(
+def _end(value: Any, info: ValidationInfo) -> Any:
+    """A range's end or step, checked in the unit of its ``from`` (if ``from`` itself passed)."""
+    if "start" in info.data or info.field_name == "start":  # else from is reported
+        _in_unit_of(info.data.get("start", value), value)
+    return value
+
+
+_End = Annotated[Any, AfterValidator(_end), WithJsonSchema(
     {"type": ["number", "string"], "description": "a number, or a number with a unit"})]
 
 
@@ -276,13 +283,6 @@ class SweepRange(BaseModel):
     to: _End
     steps: StrictInt | None = Field(None, ge=1, le=_MAX_CASES)
     step: _End | None = None
-
-    @field_validator("start", "to", "step")
-    @classmethod
-    def _finite(cls, value: Any, info: ValidationInfo) -> Any:
-        if "start" in info.data or info.field_name == "start":  # else from is reported
-            _in_unit_of(info.data.get("start", value), value)
-        return value
 
     @model_validator(mode="after")
     def _count(self) -> SweepRange:
