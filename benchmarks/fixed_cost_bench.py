@@ -8,6 +8,8 @@ clock and by its CPU time (user + system, ``resource.getrusage(RUSAGE_CHILDREN)`
 child). On a loaded machine the wall time of a process grows with the load while its CPU
 time does not, or much less: the CPU times and their ratio are the figures to compare there.
 
+Each command runs as the ``ssto`` console script runs it (``ssto_cli.cli.main``).
+
 * ``validate``: ``ssto validate configs/paper-qaQ.yaml`` (the case loaded and printed);
 * ``startup``: a process that imports the CLI and the modules of ``reduce`` and loads the
   case as the command does, then exits (as ``benchmarks/startup_bench.py``);
@@ -36,7 +38,7 @@ from pathlib import Path
 
 NEW = Path(__file__).resolve().parents[1]
 CASE = "configs/paper-qaQ.yaml"
-_CLI = ["-c", "from ssto_cli.cli import app; app()"]
+_CLI = ["-c", "from ssto_cli.cli import main; main()"]  # as the console script
 _STARTUP = ("from ssto_cli.cli import app; from ssto_cli.io.cases import load_case; "
             f"load_case({CASE!r}); import ssto_cli.reduced.result, ssto_cli.io.results")
 

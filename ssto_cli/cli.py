@@ -25,7 +25,7 @@ import typer
 from typer.core import TyperArgument, TyperCommand
 
 from ssto_cli import __version__
-from ssto_cli.runtime import EXIT_INTERRUPTED
+from ssto_cli.runtime import EXIT_INTERRUPTED, resume_collection
 
 if TYPE_CHECKING:
     from rich.console import Console, RenderableType
@@ -103,14 +103,27 @@ class _MetavarArgument(TyperArgument):
         return name if self.required else f"[{name}]"
 
 
+_LOADS_A_CASE = frozenset({"validate", "optimize", "reduce", "guide", "montecarlo"})
+"""The commands whose start-up ends when :func:`load_case_or_exit` has loaded their case."""
+
+
 class _Command(TyperCommand):
-    """A command whose arguments are :class:`_MetavarArgument`."""
+    """A command whose arguments are :class:`_MetavarArgument`.
+
+    A command that loads no case (:data:`_LOADS_A_CASE`) ends the start-up's pause of the
+    garbage collector (:func:`ssto_cli.runtime.pause_collection`) as its body starts.
+    """
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         for param in self.params:
             if type(param) is TyperArgument:
                 param.__class__ = _MetavarArgument
+
+    def invoke(self, ctx: Any) -> Any:  # noqa: D102
+        if self.name not in _LOADS_A_CASE:
+            resume_collection()
+        return super().invoke(ctx)
 
 
 class _App(typer.Typer):
@@ -165,6 +178,8 @@ def load_case_or_exit(path: Path) -> LoadedCase:
         return load_case(path)
     except CaseError as exc:
         fail(str(exc))
+    finally:
+        resume_collection()  # the start-up ends with the case (main)
 
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
@@ -1057,6 +1072,7 @@ def main() -> None:
 
     try:
         runtime.install()
+        runtime.pause_collection()  # until the command's case is loaded (load_case_or_exit)
         app(prog_name="ssto")
     except SystemExit as exc:  # Typer turns a KeyboardInterrupt into exit code 130
         if exc.code == EXIT_INTERRUPTED and runtime.interrupt_message():

@@ -19,6 +19,7 @@ an orphan that keeps writing into the sweep directory.
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import signal
 import sys
@@ -32,7 +33,9 @@ __all__ = [
     "install",
     "interrupt_message",
     "mark_reported",
+    "pause_collection",
     "received",
+    "resume_collection",
 ]
 
 EXIT_INTERRUPTED: Final[int] = 130
@@ -83,6 +86,34 @@ def interrupt_message() -> str | None:
         return None
     return (f"ssto: interrupted ({signal.Signals(signum).name}); stopped, no result written "
             "(an existing one is left as it was)")
+
+
+def pause_collection() -> None:
+    """Switch Python's cyclic garbage collector off for a command's start-up.
+
+    The start-up (the modules a command imports, its options parsed, its case loaded and
+    checked) makes hundreds of thousands of objects, nearly all kept for the whole run; the
+    collector, run every 700 allocations, traversed them about 140 times in a warm
+    ``optimize`` or a ``reduce`` (50-70 ms of CPU, docs/benchmarks.md) and freed next to
+    nothing. :func:`resume_collection` switches it back on. No effect when the collector is
+    already off.
+    """
+    if gc.isenabled():
+        gc.disable()
+        _state["gc_paused"] = True
+
+
+def resume_collection() -> None:
+    """End :func:`pause_collection`: what start-up made is frozen, the collector switched on.
+
+    ``gc.freeze`` moves every object alive now out of the collector's generations, so the
+    collections of the run do not traverse them again. Does nothing unless the collector
+    was paused by :func:`pause_collection` (a command run in-process by a test or from
+    Python leaves the collector as it was); calling it twice is harmless.
+    """
+    if _state.pop("gc_paused", False):
+        gc.freeze()
+        gc.enable()
 
 
 def _parent_alive(pid: int) -> bool:

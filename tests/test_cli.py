@@ -174,6 +174,43 @@ def test_validate_paper_case_shows_initial_altitude(workdir):
     assert os.listdir(workdir) == []
 
 
+@pytest.mark.parametrize("argv", [["validate", "--quiet", str(CONFIGS / "paper-q.yaml")],
+                                  ["validate", str(BAD / "bare_number.yaml")],
+                                  ["schema"]])
+def test_start_up_pause_of_the_garbage_collector_ends(argv):
+    # main() pauses the collector for the start-up; a command that loads a case resumes it
+    # once the case is loaded (or refused), one that loads none as its body starts
+    import gc
+
+    from ssto_cli import runtime
+
+    assert gc.isenabled()
+    frozen = gc.get_freeze_count()
+    runtime.pause_collection()
+    try:
+        assert not gc.isenabled()
+        res = runner.invoke(app, argv)
+        assert res.exit_code in (0, 2), res.stderr
+        assert gc.isenabled()
+        assert gc.get_freeze_count() >= frozen
+    finally:
+        gc.unfreeze()
+        gc.enable()
+    runtime.resume_collection()  # not paused: nothing to do, nothing frozen
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+
+
+def test_commands_that_load_a_case_are_the_ones_named():
+    # the start-up's end is load_case_or_exit for exactly the commands of _LOADS_A_CASE
+    import inspect
+
+    from ssto_cli import cli
+
+    loads = {cmd.name or cmd.callback.__name__ for cmd in app.registered_commands
+             if "load_case_or_exit(" in inspect.getsource(cmd.callback)}
+    assert loads == cli._LOADS_A_CASE
+
+
 def test_validate_quiet_prints_nothing():
     res = runner.invoke(app, ["validate", "--quiet", str(CONFIGS / "paper-q.yaml")])
     assert res.exit_code == 0
