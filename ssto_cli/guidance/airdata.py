@@ -28,8 +28,12 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
-from ssto_cli.guidance.fast import OutputModels
+import casadi as ca
+
+from ssto_cli.guidance.fast import OutputModels, atmosphere_outputs
+from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.model.uncertainty import AltitudeProfile, Dispersions
+from ssto_cli.numerics.compiled import Compiled
 
 __all__ = ["AirData", "AirDataErrors", "MeasuredSource"]
 
@@ -80,16 +84,48 @@ class AirDataErrors:
         return self.bias[name] ** 2 + self.noise[name] ** 2
 
 
-def _blend(x: float, y: float, var_x: float, var_y: float, bias_x: float, bias_y: float
-           ) -> tuple[float, float, float]:
-    """Inverse-variance blend of x and y: (estimate, its variance, its 1-sigma bias)."""
-    if var_x <= 0.0 or var_y <= 0.0:  # an exact source wins
-        if var_x <= 0.0:
-            return x, max(var_x, 0.0), bias_x
-        return y, max(var_y, 0.0), bias_y
+def _blend(x: ca.SX, y: ca.SX, var_x: ca.SX, var_y: ca.SX, bias_x: ca.SX, bias_y: ca.SX
+           ) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Inverse-variance blend of x and y: (estimate, its variance, its 1-sigma bias).
+
+    An exact source (variance zero) wins. SX: the branches as ``if_else``.
+    """
     wa, wb = 1.0 / var_x, 1.0 / var_y
     w = wa + wb
-    return (wa * x + wb * y) / w, 1.0 / w, math.hypot(wa * bias_x, wb * bias_y) / w
+    blend = ((wa * x + wb * y) / w, 1.0 / w, ca.sqrt((wa * bias_x) ** 2 + (wb * bias_y) ** 2) / w)
+    exact_x, exact_y = var_x <= 0.0, var_y <= 0.0
+    return tuple(ca.if_else(exact_x, a, ca.if_else(exact_y, b, c)) for a, b, c in zip(
+        (x, ca.fmax(var_x, 0.0), bias_x), (y, ca.fmax(var_y, 0.0), bias_y), blend,
+        strict=True))
+
+
+def _fusion(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
+    """The fused estimates of :meth:`AirData._estimates` as one function of the model.
+
+    Inputs (r, E at the navigation state, the q and Q read, the density's relative sigma at
+    the altitude, and the errors: q and Q sensor variances and biases, the navigation's
+    speed and altitude sigmas); output (q, q1, q2, Q, Q1, Q2 of the model at (r, E), then
+    q_hat, its bias, Q_hat, its bias).
+    """
+    r, e, q_s, heat_s, rho_sd = (ca.SX.sym(n) for n in ("r", "E", "q_s", "Q_s", "rho_sd"))
+    errors = ca.SX.sym("errors", 6)
+    q_var, heat_var, q_bias, heat_bias, speed_sigma, altitude_sigma = (errors[i]
+                                                                       for i in range(6))
+    atm = atmosphere_outputs(m, r, e)
+    q_m, q_m1, heat_m = atm[0], atm[1], atm[3]
+    w = e + m.mu / r  # V^2 / 2
+    speed = ca.sqrt(2.0 * w)
+    beta = -q_m1 / q_m - m.mu / (r**2 * w)
+    speed_sd = 2.0 * speed_sigma / speed
+    nav_sd = ca.sqrt(rho_sd**2 + (beta * altitude_sigma) ** 2 + speed_sd**2)
+    q_hat, q_v, q_b = _blend(q_s, q_m, q_var, nav_sd**2, q_bias, nav_sd)
+    heat_q = heat_m * ca.sqrt(ca.fmax(q_hat, 0.0) / q_m)
+    heat_q_var = 0.25 * q_v + speed_sd**2
+    heat_q_bias = ca.sqrt((0.5 * q_b) ** 2 + speed_sd**2)
+    heat_hat, _, heat_b = _blend(heat_s, heat_q, heat_var, heat_q_var, heat_bias,
+                                 heat_q_bias)
+    return ([r, e, q_s, heat_s, rho_sd, errors],
+            [ca.vertcat(atm, q_hat, q_b, heat_hat, heat_b)])
 
 
 class AirData:
@@ -122,6 +158,9 @@ class AirData:
         self._q_bias = errors.bias["dynamic_pressure"]
         self._heat_bias = errors.bias["heating"]
         self._memo: tuple[float, float, float, tuple[float, float, float, float]] | None = None
+        self._fused: tuple[OutputModels, Compiled] | None = None
+        self._errors = (self._q_var, self._heat_var, self._q_bias, self._heat_bias,
+                        errors.speed, errors.altitude)
 
     def _estimates(self, radius: float, energy: float, mass: float
                    ) -> tuple[float, float, float, float]:
@@ -135,24 +174,17 @@ class AirData:
         q_s, heat_s = self.measured.air_data(radius, energy, mass)
         out = (q_s, self._q_bias, heat_s, self._heat_bias)
         if self.fusion:
-            e = self.errors
-            m = self.outputs.model
-            q_m, q_m1, _, heat_m, _, _ = self.outputs.atmosphere(radius, energy)
-            w = energy + m.mu / radius  # V^2 / 2
-            speed = math.sqrt(2.0 * w)
-            # beta = -d ln(rho)/dh from q1 = -(q beta + mu rho / r^2), rho = q / w
-            beta = -q_m1 / q_m - m.mu / (radius**2 * w)
-            rho_sd = e.density.sigma_at(radius - m.earth_radius)
-            speed_sd = 2.0 * e.speed / speed  # relative sigma of V^2
-            nav_sd = math.sqrt(rho_sd**2 + (beta * e.altitude) ** 2 + speed_sd**2)
-            q_hat, q_var, q_bias = _blend(q_s, q_m, self._q_var, nav_sd**2, self._q_bias,
-                                          nav_sd)
-            heat_q = heat_m * math.sqrt(max(q_hat, 0.0) / q_m)
-            heat_q_var = 0.25 * q_var + speed_sd**2
-            heat_q_bias = math.hypot(0.5 * q_bias, speed_sd)
-            heat_hat, _, heat_bias = _blend(heat_s, heat_q, self._heat_var, heat_q_var,
-                                            self._heat_bias, heat_q_bias)
-            out = (q_hat, q_bias, heat_hat, heat_bias)
+            # the blends of the module's docstring and the model's q and Q at the state in one
+            # compiled call (:func:`_fusion`), the model's q and Q kept for the fast law
+            outputs = self.outputs
+            rho_sd = self.errors.density.sigma_at(radius - outputs.model.earth_radius)
+            fn = self._fused
+            if fn is None or fn[0] is not outputs:
+                fn = self._fused = (outputs, outputs.functions.function("air_data_fusion",
+                                                                        _fusion, cse=True))
+            v = fn[1].call(radius, energy, q_s, heat_s, rho_sd, *self._errors)
+            outputs.known_atmosphere(radius, energy, v[:6])
+            out = (v[6], v[7], v[8], v[9])
         self._memo = (radius, energy, mass, out)
         return out
 

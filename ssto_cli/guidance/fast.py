@@ -62,6 +62,8 @@ __all__ = [
     "OutputDerivatives",
     "OutputModels",
     "SlowReference",
+    "atmosphere_outputs",
+    "axial_load",
     "frozen_fast_rates",
     "linearizing_lift",
     "pd_input",
@@ -144,6 +146,33 @@ def frozen_fast_rates(model: AscentModel, energy: float, mass: float, ref: SlowR
     return dr, dg
 
 
+def atmosphere_outputs(m: AscentModel, r: ca.SX, e: ca.SX) -> ca.SX:
+    """(q, q1, q2, Q, Q1, Q2) at (r, E) from Eqs. (29)-(31), as SX expressions."""
+    z = r - m.earth_radius
+    rho = m.atmosphere.density(z)
+    beta = m.atmosphere.inverse_scale_height(z)
+    dbeta = m.atmosphere.d_inverse_scale_height(z)
+    mu = m.mu
+    w = e + mu / r  # V^2 / 2
+    q = rho * w
+    q1 = -(q * beta + mu / r**2 * rho)
+    q2 = q * (beta**2 - dbeta) + 2.0 * mu / r**2 * rho * (1.0 / r + beta)
+    heat = 2.0 * math.sqrt(2.0) * m.heating_constant * ca.sqrt(rho) * w**1.5
+    g = -0.5 * beta - 1.5 * mu / (r**2 * w)  # d ln(Q)/dr
+    dg = -0.5 * dbeta + 3.0 * mu / (r**3 * w) - 1.5 * mu**2 / (r**4 * w**2)
+    return ca.vertcat(q, q1, q2, heat, heat * g, heat * (g**2 + dg))
+
+
+def axial_load(m: AscentModel, v: ca.SX, r: ca.SX, mass: ca.SX, alpha: ca.SX, eta_ab: ca.SX,
+               eta_r: ca.SX, mode: int) -> ca.SX:
+    """The axial load factor of Eq. (6a) at a state, angle of attack and throttles (SX), g0."""
+    fc = m.flight_condition(v, r)
+    thrust, _ = m.propulsion(fc, eta_ab, eta_r, mode)
+    lift, drag = m.aerodynamic_forces(fc, alpha)
+    axial, _ = m.load_factors(thrust, lift, drag, alpha, mass)
+    return axial
+
+
 def _level_axial_load(m: AscentModel, mode: int) -> tuple[list[ca.SX], list[ca.SX]]:
     """The level axial load of Eq. (32) in an engine mode, as a function's parts.
 
@@ -180,6 +209,12 @@ def _level_axial_load(m: AscentModel, mode: int) -> tuple[list[ca.SX], list[ca.S
     return [r, e, mass, eta], [ca.substitute(ca.vertcat(a_l, h1, h2, alpha, f), alpha, a_k)]
 
 
+def _level_axial_value(m: AscentModel, mode: int) -> tuple[list[ca.SX], list[ca.SX]]:
+    """The level axial load a_L of :func:`_level_axial_load` alone (no h1, h2): its parts."""
+    inputs, outputs = _level_axial_load(m, mode)
+    return inputs, [outputs[0][0]]
+
+
 class OutputModels:
     """h, h1, h2 of the four distinguished outputs, compiled from the flown model.
 
@@ -198,10 +233,18 @@ class OutputModels:
         self.model = model
         self.functions = ModelFunctions(model, native_directory)
         self._axial: dict[int, Compiled] = {}
+        self._axial_value: dict[int, Compiled] = {}
+        self._value_memo: tuple[tuple, float] | None = None
         self._flown_axial: dict[int, Compiled] = {}
         self._forces: dict[int, Compiled] = {}
         self._last: dict[str, tuple[tuple, OutputDerivatives]] = {}
         self._atmosphere_memo: tuple[float, float, tuple[float, ...]] | None = None
+        self._axial_memo: tuple[tuple[float, ...], float] | None = None
+
+    @property
+    def at_true_state(self) -> OutputModels:
+        """The functions that read the true state for these outputs: these (no sensor errors)."""
+        return self
 
     @cached_property
     def _atmosphere_outputs(self) -> Compiled:
@@ -209,19 +252,7 @@ class OutputModels:
 
         def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
             r, e = ca.SX.sym("r"), ca.SX.sym("E")
-            z = r - m.earth_radius
-            rho = m.atmosphere.density(z)
-            beta = m.atmosphere.inverse_scale_height(z)
-            dbeta = m.atmosphere.d_inverse_scale_height(z)
-            mu = m.mu
-            w = e + mu / r  # V^2 / 2
-            q = rho * w
-            q1 = -(q * beta + mu / r**2 * rho)
-            q2 = q * (beta**2 - dbeta) + 2.0 * mu / r**2 * rho * (1.0 / r + beta)
-            heat = 2.0 * math.sqrt(2.0) * m.heating_constant * ca.sqrt(rho) * w**1.5
-            g = -0.5 * beta - 1.5 * mu / (r**2 * w)  # d ln(Q)/dr
-            dg = -0.5 * dbeta + 3.0 * mu / (r**3 * w) - 1.5 * mu**2 / (r**4 * w**2)
-            return [r, e], [ca.vertcat(q, q1, q2, heat, heat * g, heat * (g**2 + dg))]
+            return [r, e], [atmosphere_outputs(m, r, e)]
 
         return self.functions.function("atmosphere_outputs", build)
 
@@ -231,26 +262,53 @@ class OutputModels:
                 f"level_axial_load_{mode}", lambda m: _level_axial_load(m, mode), cse=True)
         return self._axial[mode]
 
+    def _axial_value_function(self, mode: int) -> Compiled:
+        if mode not in self._axial_value:
+            self._axial_value[mode] = self.functions.function(
+                f"level_axial_value_{mode}", lambda m: _level_axial_value(m, mode), cse=True)
+        return self._axial_value[mode]
+
     def _flown_axial_function(self, mode: int) -> Compiled:
         if mode not in self._flown_axial:
 
             def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
                 v, r, mass, alpha = (ca.SX.sym(n) for n in ("V", "r", "m", "alpha"))
                 eta = ca.SX.sym("eta", 2)
-                fc = m.flight_condition(v, r)
-                thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
-                lift, drag = m.aerodynamic_forces(fc, alpha)
-                axial, _ = m.load_factors(thrust, lift, drag, alpha, mass)
-                return [v, r, mass, alpha, eta], [axial]
+                return [v, r, mass, alpha, eta], [axial_load(m, v, r, mass, alpha, eta[0],
+                                                             eta[1], mode)]
 
             self._flown_axial[mode] = self.functions.function(f"axial_load_{mode}", build)
         return self._flown_axial[mode]
 
     def flown_axial_load(self, speed: float, radius: float, mass: float, alpha: float,
                          mode: int, eta_ab: float = 1.0, eta_r: float = 0.0) -> float:
-        """The axial load factor of Eq. (6a) at a state and angle of attack, g0."""
+        """The axial load factor of Eq. (6a) at a state and angle of attack, g0.
+
+        The value :meth:`known_at` was given for these arguments, if it was.
+        """
+        memo = self._axial_memo
+        if memo is not None and memo[0] == (speed, radius, mass, alpha, mode, eta_ab, eta_r):
+            return memo[1]
         return self._flown_axial_function(mode).call(speed, radius, mass, alpha, eta_ab,
                                                      eta_r)[0]
+
+    def known_at(self, state: tuple[float, ...], atmosphere: tuple[float, ...],
+                 axial: float, alpha: float, mode: int, eta_ab: float, eta_r: float) -> None:
+        """Take values of this model at a state computed elsewhere, as if computed here.
+
+        ``atmosphere`` is :meth:`atmosphere` at the state (V, gamma, r, m) and ``axial``
+        :meth:`flown_axial_load` there at (alpha, mode, eta_ab, eta_r): the flight's compiled
+        step evaluates both at the state it ends in (the same expressions of the same model),
+        so that the next update's air data and accelerometers read them without a call.
+        """
+        v, _, r, m = state
+        energy = float(self.model.specific_energy(v, r))  # the key, as the callers compute it
+        self._atmosphere_memo = (r, energy, atmosphere)
+        self._axial_memo = ((v, r, m, alpha, mode, eta_ab, eta_r), axial)
+
+    def known_atmosphere(self, radius: float, energy: float, values: tuple[float, ...]) -> None:
+        """Take :meth:`atmosphere` at (r, E) computed elsewhere (the same expressions)."""
+        self._atmosphere_memo = (radius, energy, values)
 
     @cached_property
     def _max_thrusts(self) -> Compiled:
@@ -325,6 +383,26 @@ class OutputModels:
         self._last[name] = (key, d)
         return d
 
+    def value(self, name: str, radius: float, energy: float, mass: float, mode: int = 0,
+              eta_ab: float = 1.0, eta_r: float = 0.0) -> float:
+        """The value of output ``name`` alone (:meth:`evaluate`'s ``value``).
+
+        The level axial load without its derivatives (a function of half the instructions,
+        for the supervisor's checks of limits it does not track), unless :meth:`evaluate` has
+        just computed it at these arguments.
+        """
+        if name != "axial_load":
+            return self.evaluate(name, radius, energy, mass, mode, eta_ab, eta_r).value
+        key = (radius, energy, mass, mode, eta_ab, eta_r)
+        last = self._last.get(name)
+        if last is not None and last[0] == key:
+            return last[1].value
+        memo = self._value_memo
+        if memo is None or memo[0] != key:
+            memo = self._value_memo = (key, self._axial_value_function(mode).call(
+                radius, energy, mass, eta_ab, eta_r)[0])
+        return memo[1]
+
     def _evaluate(self, name: str, radius: float, energy: float, mass: float, mode: int,
                   eta_ab: float, eta_r: float) -> OutputDerivatives:
         if name == "altitude":
@@ -358,15 +436,16 @@ class FastController:
 
     def lift(self, outputs: OutputModels, speed: float, gamma: float, radius: float,
              mass: float, ref: SlowReference, y_ref: float, mode: int = 0, eta_ab: float = 1.0,
-             eta_r: float = 0.0, measured: float | None = None
+             eta_r: float = 0.0, measured: float | None = None, energy: float | None = None
              ) -> tuple[float, OutputDerivatives]:
         """Normal-force command of Eq. (27) with the PD input, and the output at the state.
 
         ``measured`` replaces the model's y in the PD input (a measured q or Q); h1 and h2
-        stay the model's.
+        stay the model's. ``energy``: E at the state, if the caller has it.
         """
         model = outputs.model
-        energy = float(model.specific_energy(speed, radius))
+        if energy is None:
+            energy = float(model.specific_energy(speed, radius))
         d = outputs.evaluate(self.output, radius, energy, mass, mode, eta_ab, eta_r)
         dr = speed * math.sin(gamma) - ref.velocity * math.sin(ref.flight_path_angle)
         y = d.value if measured is None else measured

@@ -135,6 +135,8 @@ class Guidance:
     _candidate: tuple[str, float] | None = field(init=False, default=None)
     _mode: int | None = field(init=False, default=None)
     _slow_memo: tuple[float, float, SlowPoint] | None = field(init=False, default=None)
+    _energy_memo: tuple[float, float, float] = field(init=False, default=(math.nan, math.nan,
+                                                                          math.nan))
     _alpha_flown: float | None = field(init=False, default=None)
     _eta_flown: float | None = field(init=False, default=None)
     axial_bias: float = field(init=False, default=0.0)
@@ -190,7 +192,7 @@ class Guidance:
             if self.airdata is not None:
                 return self.airdata.value(name, radius, energy, mass)
             return self.measured.evaluate(name, radius, energy, mass).value
-        return self.outputs.evaluate(name, radius, energy, mass, mode, eta_ab, eta_r).value
+        return self.outputs.value(name, radius, energy, mass, mode, eta_ab, eta_r)
 
     def _nearest_limit(self, state: tuple[float, float, float, float]) -> str | None:
         """The enabled tracked limit the state is closest to (largest value / limit)."""
@@ -253,7 +255,7 @@ class Guidance:
         axial load lags it where the flight is not level).
         """
         v, _, r, m = state
-        energy = float(self.model.specific_energy(v, r))
+        energy = self._energy(v, r)
         mode = self._mode if self._mode is not None else 0
         out = {}
         enabled = self._enabled
@@ -276,7 +278,7 @@ class Guidance:
         if self.airdata is None:
             return
         v, _, r, m = state
-        energy = float(self.model.specific_energy(v, r))
+        energy = self._energy(v, r)
         f_q, f_a, f_heat = self.airdata.held_fractions(r, energy, m)  # in _SEQUENCE's order
         limit = self._limit
         self._held = {"dynamic_pressure": limit["dynamic_pressure"] * f_q,
@@ -312,6 +314,15 @@ class Guidance:
                 self._mode += 1
         return self._mode
 
+    def _energy(self, speed: float, radius: float) -> float:
+        """E(V, r) of the model (the last one kept: an update asks for it at one state)."""
+        memo = self._energy_memo
+        if memo[0] == speed and memo[1] == radius:
+            return memo[2]
+        energy = float(self.model.specific_energy(speed, radius))
+        self._energy_memo = (speed, radius, energy)
+        return energy
+
     def slow_point(self, energy: float, mass: float) -> SlowPoint:
         """The slow control at (E, m) (the last one is kept: decide and command share it)."""
         memo = self._slow_memo
@@ -325,7 +336,7 @@ class Guidance:
         """The supervisor at an update: controller, engine mode and throttles."""
         v, _, r, m = state
         self._update_held(state)
-        slow = self.slow_point(float(self.model.specific_energy(v, r)), m)
+        slow = self.slow_point(self._energy(v, r), m)
         if self.law == "tracker":
             mode = self._tracker_mode(v, r)
             d = Decision(self._select(t, slow, state), mode, 1.0, 0.0)
@@ -356,7 +367,7 @@ class Guidance:
             self._eta_flown = d.eta_ab
             return d
         v, gamma, r, m = state
-        energy = float(self.model.specific_energy(v, r))
+        energy = self._energy(v, r)
         cons = self.case.constraints
         wanted = d.eta_ab
         alpha = self._alpha_flown
@@ -400,7 +411,7 @@ class Guidance:
         if tau <= 0.0 or d.controller != "axial_load" or self._alpha_flown is None:
             return
         v, _, r, m = state
-        energy = float(self.model.specific_energy(v, r))
+        energy = self._energy(v, r)
         # the flown load: measured (accelerometers) with air data on, else the model's
         source = self.measured if self.measured is not None else self.outputs
         flown = source.flown_axial_load(v, r, m, self._alpha_flown, d.mode, d.eta_ab, d.eta_r)
@@ -429,7 +440,7 @@ class Guidance:
     def command(self, state: tuple[float, float, float, float], decision: Decision) -> Command:
         """The composite lift (Eqs. 20, 27) and the angle of attack that gives it."""
         v, gamma, r, m = state
-        energy = float(self.model.specific_energy(v, r))
+        energy = self._energy(v, r)
         slow = self.slow_point(energy, m)
         ref = SlowReference(self.model.earth_radius + slow.altitude, slow.flight_path_angle,
                             slow.velocity, slow.lift)
@@ -438,7 +449,7 @@ class Guidance:
                     if self.measured is not None and decision.controller in _MEASURED else None)
         lift, out = self.controllers[decision.controller].lift(
             self.outputs, v, gamma, r, m, ref, y_ref, decision.mode, decision.planned_eta_ab,
-            decision.eta_r, measured=measured)
+            decision.eta_r, measured=measured, energy=energy)
         wanted, _, _ = self.inverter(v, r, lift, decision.mode, decision.eta_ab, decision.eta_r)
         sat = 0
         n_lim = self.case.constraints.normal_load

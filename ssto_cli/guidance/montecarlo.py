@@ -202,6 +202,11 @@ class _MeasuredOutputs:
         self.model = base.model
         self._energy: tuple[tuple[float, float, float, float], float] | None = None
 
+    @property
+    def at_true_state(self) -> OutputModels:
+        """The flown vehicle's outputs these readings evaluate at the true state."""
+        return self.base
+
     def _true_energy(self) -> float:
         """The true state's energy (once per update: the truth is a new tuple each update)."""
         truth = self.sensors.truth

@@ -35,6 +35,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ssto_cli.guidance.fast import atmosphere_outputs, axial_load
 from ssto_cli.guidance.functions import ModelFunctions
 from ssto_cli.guidance.law import CONTROLLER_CODES, Command, Decision, Guidance
 from ssto_cli.model.case import Case
@@ -83,11 +84,14 @@ class CompiledDynamics:
     def step(self, mode: int) -> Compiled:
         """One Dormand-Prince 5(4) step of Eq. (1) at held controls, compiled.
 
-        Inputs (y, u, h); output (y_new, error norm, Mach at y_new): the step and the error
-        estimate of ``scipy.integrate.RK45`` (same tableau, error norm RMS of err / (atol +
-        rtol max(|y|, |y_new|)), accepted below 1), so an accepted step is the step solve_ivp
-        takes over an update interval when its first step spans it; the Mach number is
-        :attr:`mach`'s expression at y_new.
+        Inputs (y, u, h); output (y_new, error norm, Mach at y_new, q, q1, q2, Q, Q1, Q2 at
+        y_new, axial load at y_new and u): the step and the error estimate of
+        ``scipy.integrate.RK45`` (same tableau, error norm RMS of err / (atol + rtol max(|y|,
+        |y_new|)), accepted below 1), so an accepted step is the step solve_ivp takes over an
+        update interval when its first step spans it; the Mach number is :attr:`mach`'s
+        expression at y_new, the air data (q, Q and their altitude derivatives) and the axial
+        load :class:`~ssto_cli.guidance.fast.OutputModels`' expressions there, which the next
+        update reads (one compiled call an update where there were three).
         """
         if mode not in self._steps:
             def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
@@ -108,7 +112,9 @@ class CompiledDynamics:
                 scale = ATOL + ca.fmax(ca.fabs(y), ca.fabs(y_new)) * RTOL
                 norm = ca.norm_2(err / scale) / math.sqrt(4.0)
                 mach = m.flight_condition(y_new[0], y_new[2]).mach
-                return [y, u, h], [ca.vertcat(y_new, norm, mach)]
+                air = atmosphere_outputs(m, y_new[2], m.specific_energy(y_new[0], y_new[2]))
+                axial = axial_load(m, y_new[0], y_new[2], y_new[3], u[0], u[1], u[2], mode)
+                return [y, u, h], [ca.vertcat(y_new, norm, mach, air, axial)]
 
             self._steps[mode] = self.functions.function(f"dp5_step_{mode}", build, cse=True)
         return self._steps[mode]
@@ -206,6 +212,11 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
     dyn = CompiledDynamics(model, native_directory() if model is guidance.model
                            or flown_parameters(model) is not None else None)
     events = _events(case, model, dyn)
+    # the flown vehicle's outputs the air data and accelerometers read at the true state:
+    # given the step's values at its end
+    truth = guidance.measured.at_true_state if guidance.measured is not None else None
+    if truth is not None and truth.model is not model:
+        truth = None
     ic = case.initial
     # the state as a tuple of floats (the compiled step reads and writes floats)
     y: tuple[float, ...] = tuple(np.array([ic.velocity, ic.flight_path_angle,
@@ -281,6 +292,8 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
                     or r_high - y[2] >= 0.0 >= r_high - y_new[2]):
                 nfev += 7
                 t, y, mach_next = t_next, y_new, mach_new
+                if truth is not None:
+                    truth.known_at(y, out[6:12], out[12], c.alpha, d.mode, d.eta_ab, d.eta_r)
                 if progress is not None:
                     progress(t, mach)
                 continue
