@@ -30,7 +30,7 @@ from typing import Protocol
 
 import casadi as ca
 
-from ssto_cli.guidance.fast import OutputModels, atmosphere_outputs
+from ssto_cli.guidance.fast import OutputModels, atmosphere_outputs, forces
 from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.model.uncertainty import AltitudeProfile, Dispersions
 from ssto_cli.numerics.compiled import Compiled
@@ -99,15 +99,18 @@ def _blend(x: ca.SX, y: ca.SX, var_x: ca.SX, var_y: ca.SX, bias_x: ca.SX, bias_y
         strict=True))
 
 
-def _fusion(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
+def _fusion(m: AscentModel, mode: int) -> tuple[list[ca.SX], list[ca.SX]]:
     """The fused estimates of :meth:`AirData._estimates` as one function of the model.
 
     Inputs (r, E at the navigation state, the q and Q read, the density's relative sigma at
-    the altitude, and the errors: q and Q sensor variances and biases, the navigation's
-    speed and altitude sigmas); output (q, q1, q2, Q, Q1, Q2 of the model at (r, E), then
-    q_hat, its bias, Q_hat, its bias).
+    the altitude, the errors: q and Q sensor variances and biases, the navigation's speed
+    and altitude sigmas; then V and alpha); output (q, q1, q2, Q, Q1, Q2 of the model at
+    (r, E), q_hat, its bias, Q_hat, its bias, then the model's forces at (V, r, alpha) in
+    engine mode ``mode``, :func:`ssto_cli.guidance.fast.forces`: what the limit throttle
+    reads at the same state).
     """
     r, e, q_s, heat_s, rho_sd = (ca.SX.sym(n) for n in ("r", "E", "q_s", "Q_s", "rho_sd"))
+    v, alpha = ca.SX.sym("V"), ca.SX.sym("alpha")
     errors = ca.SX.sym("errors", 6)
     q_var, heat_var, q_bias, heat_bias, speed_sigma, altitude_sigma = (errors[i]
                                                                        for i in range(6))
@@ -124,8 +127,8 @@ def _fusion(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
     heat_q_bias = ca.sqrt((0.5 * q_b) ** 2 + speed_sd**2)
     heat_hat, _, heat_b = _blend(heat_s, heat_q, heat_var, heat_q_var, heat_bias,
                                  heat_q_bias)
-    return ([r, e, q_s, heat_s, rho_sd, errors],
-            [ca.vertcat(atm, q_hat, q_b, heat_hat, heat_b)])
+    return ([r, e, q_s, heat_s, rho_sd, errors, v, alpha],
+            [ca.vertcat(atm, q_hat, q_b, heat_hat, heat_b, forces(m, v, r, alpha, mode))])
 
 
 class AirData:
@@ -158,7 +161,11 @@ class AirData:
         self._q_bias = errors.bias["dynamic_pressure"]
         self._heat_bias = errors.bias["heating"]
         self._memo: tuple[float, float, float, tuple[float, float, float, float]] | None = None
-        self._fused: tuple[OutputModels, Compiled] | None = None
+        self._fused_by: OutputModels | None = None
+        self._fused: dict[int, Compiled] = {}
+        self.forces_at: tuple[float, float, int] | None = None
+        """(V, alpha, engine mode) at which the guidance will ask for the model's forces at
+        the state of the next estimates (the limit throttle's): computed in the same call."""
         self._errors = (self._q_var, self._heat_var, self._q_bias, self._heat_bias,
                         errors.speed, errors.altitude)
 
@@ -178,12 +185,19 @@ class AirData:
             # compiled call (:func:`_fusion`), the model's q and Q kept for the fast law
             outputs = self.outputs
             rho_sd = self.errors.density.sigma_at(radius - outputs.model.earth_radius)
-            fn = self._fused
-            if fn is None or fn[0] is not outputs:
-                fn = self._fused = (outputs, outputs.functions.function("air_data_fusion",
-                                                                        _fusion, cse=True))
-            v = fn[1].call(radius, energy, q_s, heat_s, rho_sd, *self._errors)
+            at = self.forces_at
+            speed, alpha, mode = at if at is not None else (
+                math.sqrt(2.0 * (energy + outputs.model.mu / radius)), 0.0, 0)
+            if self._fused_by is not outputs:
+                self._fused_by, self._fused = outputs, {}
+            fn = self._fused.get(mode)
+            if fn is None:
+                fn = self._fused[mode] = outputs.functions.function(
+                    f"air_data_fusion_{mode}", lambda m: _fusion(m, mode), cse=True)
+            v = fn.call(radius, energy, q_s, heat_s, rho_sd, *self._errors, speed, alpha)
             outputs.known_atmosphere(radius, energy, v[:6])
+            if at is not None:
+                outputs.known_forces(speed, radius, alpha, mode, (v[10], v[11], v[12], v[13]))
             out = (v[6], v[7], v[8], v[9])
         self._memo = (radius, energy, mass, out)
         return out

@@ -64,6 +64,7 @@ __all__ = [
     "SlowReference",
     "atmosphere_outputs",
     "axial_load",
+    "forces",
     "frozen_fast_rates",
     "linearizing_lift",
     "pd_input",
@@ -173,6 +174,15 @@ def axial_load(m: AscentModel, v: ca.SX, r: ca.SX, mass: ca.SX, alpha: ca.SX, et
     return axial
 
 
+def forces(m: AscentModel, v: ca.SX, r: ca.SX, alpha: ca.SX, mode: int) -> ca.SX:
+    """(L, D, the air-breather's maximum thrust, beta = -d ln(rho)/dh) at a state (SX)."""
+    fc = m.flight_condition(v, r)
+    lift, drag = m.aerodynamic_forces(fc, alpha)
+    t_max = m.vehicle.engine.max_thrust(fc.mach, fc.altitude, mode)
+    beta = m.atmosphere.inverse_scale_height(fc.altitude)
+    return ca.vertcat(lift, drag, t_max, beta)
+
+
 def _level_axial_load(m: AscentModel, mode: int) -> tuple[list[ca.SX], list[ca.SX]]:
     """The level axial load of Eq. (32) in an engine mode, as a function's parts.
 
@@ -240,6 +250,8 @@ class OutputModels:
         self._last: dict[str, tuple[tuple, OutputDerivatives]] = {}
         self._atmosphere_memo: tuple[float, float, tuple[float, ...]] | None = None
         self._axial_memo: tuple[tuple[float, ...], float] | None = None
+        self._forces_memo: tuple[tuple[float, float, float, int],
+                                 tuple[float, float, float, float]] | None = None
 
     @property
     def at_true_state(self) -> OutputModels:
@@ -326,20 +338,27 @@ class OutputModels:
 
             def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
                 v, r, alpha = (ca.SX.sym(n) for n in ("V", "r", "alpha"))
-                fc = m.flight_condition(v, r)
-                lift, drag = m.aerodynamic_forces(fc, alpha)
-                t_max = m.vehicle.engine.max_thrust(fc.mach, fc.altitude, mode)
-                beta = m.atmosphere.inverse_scale_height(fc.altitude)
-                return [v, r, alpha], [ca.vertcat(lift, drag, t_max, beta)]
+                return [v, r, alpha], [forces(m, v, r, alpha, mode)]
 
             self._forces[mode] = self.functions.function(f"forces_{mode}", build, cse=True)
         return self._forces[mode]
 
     def forces(self, speed: float, radius: float, alpha: float, mode: int
                ) -> tuple[float, float, float, float]:
-        """(L, D, the air-breather's maximum thrust, beta = -d ln(rho)/dh) at a state."""
+        """(L, D, the air-breather's maximum thrust, beta = -d ln(rho)/dh) at a state.
+
+        The values :meth:`known_forces` was given for these arguments, if it was.
+        """
+        memo = self._forces_memo
+        if memo is not None and memo[0] == (speed, radius, alpha, mode):
+            return memo[1]
         lift, drag, t_max, beta = self._forces_function(mode).call(speed, radius, alpha)
         return lift, drag, t_max, beta
+
+    def known_forces(self, speed: float, radius: float, alpha: float, mode: int,
+                     values: tuple[float, float, float, float]) -> None:
+        """Take :meth:`forces` at these arguments computed elsewhere (the same expressions)."""
+        self._forces_memo = ((speed, radius, alpha, mode), values)
 
     def max_thrusts(self, speed: float, radius: float) -> list[float]:
         """Maximum air-breathing thrust of each engine mode at (V, r), N."""

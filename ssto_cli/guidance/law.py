@@ -138,6 +138,7 @@ class Guidance:
     _energy_memo: tuple[float, float, float] = field(init=False, default=(math.nan, math.nan,
                                                                           math.nan))
     _alpha_flown: float | None = field(init=False, default=None)
+    _decided_mode: int = field(init=False, default=0)
     _eta_flown: float | None = field(init=False, default=None)
     axial_bias: float = field(init=False, default=0.0)
     """Filtered difference between the flown and the level axial load, g0."""
@@ -279,6 +280,11 @@ class Guidance:
             return
         v, _, r, m = state
         energy = self._energy(v, r)
+        # the limit throttle's forces at this state in the estimates' call (at the last
+        # update's engine mode: the one this update keeps but at a switch)
+        self.airdata.forces_at = (None if self._alpha_flown is None
+                                  or not self.case.guidance.limit_throttle
+                                  else (v, self._alpha_flown, self._decided_mode))
         f_q, f_a, f_heat = self.airdata.held_fractions(r, energy, m)  # in _SEQUENCE's order
         limit = self._limit
         self._held = {"dynamic_pressure": limit["dynamic_pressure"] * f_q,
@@ -345,6 +351,7 @@ class Guidance:
         if self.case.guidance.limit_throttle:
             d = self._limit_throttle(state, d)
         self._update_axial_bias(state, d)
+        self._decided_mode = d.mode
         return d
 
     def _limit_throttle(self, state: tuple[float, float, float, float], d: Decision

@@ -143,6 +143,10 @@ def _kit(ctx: CampaignContext) -> _Kit:
 
 
 # --- sensors --------------------------------------------------------------------------------
+_BLOCK = 256
+"""Updates whose sensor noises are advanced at once (the size of the noises' draws)."""
+
+
 class CampaignSensors:
     """Navigation errors on the state, and errors on the measured q, Q and axial load.
 
@@ -162,9 +166,12 @@ class CampaignSensors:
                      for name in d.measurement}
         self._first = True
         self.truth = (0.0, 0.0, 0.0, 0.0)
-        # (name, bias, the noise's advance) of the errors that move between updates
-        self._moving = [(name, self.bias[name], n.advance) for name, n in self.noise.items()
+        # (name, bias, noise) of the errors that move between updates, and their next
+        # values (a block of 256 updates at a time: GaussMarkovNoise.advance_block)
+        self._moving = [(name, self.bias[name], n) for name, n in self.noise.items()
                         if n.sigma > 0.0]
+        self._ahead: list[tuple[str, float, list[float]]] = []
+        self._k = 0
         self._errors = {name: self.bias[name] + n.value for name, n in self.noise.items()}
         self._nav = (0.0, 0.0, 0.0)
         self._navigation()
@@ -180,9 +187,14 @@ class CampaignSensors:
     def update(self, t: float, y: Sequence[float] | np.ndarray) -> None:
         """Advance every noise to this update and keep the true state."""
         if not self._first:
+            k = self._k
+            if k == 0:
+                self._ahead = [(name, bias, n.advance_block(_BLOCK))
+                               for name, bias, n in self._moving]
             errors = self._errors
-            for name, bias, advance in self._moving:
-                errors[name] = bias + advance()
+            for name, bias, values in self._ahead:
+                errors[name] = bias + values[k]
+            self._k = k + 1 if k + 1 < _BLOCK else 0
             self._navigation()
         self._first = False
         self.truth = (float(y[0]), float(y[1]), float(y[2]), float(y[3]))

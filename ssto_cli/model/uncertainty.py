@@ -214,6 +214,24 @@ class GaussMarkovNoise:
             self.value = self.a * self.value + self.c * self._block.pop()
         return self.value
 
+    def advance_block(self, n: int = 256) -> list[float]:
+        """The next ``n`` values of :meth:`advance` at once (the same numbers).
+
+        Only while no :meth:`advance` block is partly used: the stream's next ``n`` numbers
+        (256 at a time, as :meth:`advance` draws them) recursed in one loop.
+        """
+        if self.sigma <= 0.0:
+            return [self.value] * n
+        if self._block:
+            raise ValueError("advance_block after a partial advance")
+        a, c, x = self.a, self.c, self.value
+        out = []
+        for w in self.rng.standard_normal(n).tolist():
+            x = a * x + c * w
+            out.append(x)
+        self.value = x
+        return out
+
 
 MEASURED_OUTPUTS = ("dynamic_pressure", "heating", "axial_load")
 """Outputs whose measurement errors are relative (fractions of the value)."""
