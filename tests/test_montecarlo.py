@@ -380,6 +380,27 @@ def test_fusion_blends_q_and_heating_by_inverse_variance(quick):
     assert plain.value("heating", r, energy, m) == pytest.approx(0.95 * heat0, rel=1e-12)
 
 
+def test_fusion_call_gives_the_model_atmosphere_and_the_limit_throttles_forces(quick):
+    """The estimates' one compiled call also yields the model's q, Q and forces at the state,
+    which the fast law and the limit throttle then read: the values of their own functions."""
+    from ssto_cli.guidance.airdata import AirData
+    from ssto_cli.guidance.fast import OutputModels
+
+    errors, outputs, model = _airdata_case(quick)
+    v, r, m, alpha = 1500.0, model.earth_radius + 25_000.0, 120_000.0, 0.04
+    energy = float(model.specific_energy(v, r))
+    fresh = OutputModels(model)
+    for mode in (0, 1):
+        fused = AirData(errors, outputs, outputs, fusion=True, margin=2.0)
+        fused.forces_at = (v, alpha, mode)
+        fused.value("dynamic_pressure", r, energy, m)
+        assert outputs._forces_memo is not None and outputs._forces_memo[0][3] == mode
+        assert np.allclose(outputs.forces(v, r, alpha, mode), fresh.forces(v, r, alpha, mode),
+                           rtol=1e-13, atol=0)
+        assert np.allclose(outputs.atmosphere(r, energy), fresh.atmosphere(r, energy),
+                           rtol=1e-13, atol=0)
+
+
 def test_margins_are_k_sigma_of_the_estimates_bias(quick):
     from ssto_cli.guidance.airdata import AirData
 

@@ -106,6 +106,13 @@ def test_flown_functions_with_the_draws_as_an_input_are_the_flown_model(paper_mo
                                    np.asarray(rates(y, u)).ravel(), rtol=1e-13, atol=0)
                 step = dyn.step(mode).call(*y, *u, 0.1)
                 assert step[5] == dyn.mach.call(*step[:4])[0]
+                # the air data and the axial load at the step's end, read by the next update
+                y1 = step[:4]
+                fresh = OutputModels(flown, where)
+                e1 = float(flown.specific_energy(y1[0], y1[2]))
+                assert np.allclose(step[6:12], fresh.atmosphere(y1[2], e1), rtol=1e-12, atol=0)
+                assert math.isclose(step[12], fresh.flown_axial_load(
+                    y1[0], y1[2], y1[3], u[0], mode, u[1], u[2]), rel_tol=1e-12)
                 v, r, m, alpha = y[0], y[2], y[3], 0.05
                 fc = flown.flight_condition(v, r)
                 thrust, _ = flown.propulsion(fc, 0.9, 0.1, mode)
