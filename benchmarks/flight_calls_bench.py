@@ -1,0 +1,82 @@
+"""The compiled calls of one dispersed flight: how many of each function, and their time.
+
+Usage: python benchmarks/flight_calls_bench.py [--case configs/montecarlo/paper-tracker.yaml]
+       [--run 1] [--steps 240]
+
+Builds the case's slow trajectory, flies run 0 of its campaign (seed 0) to build the
+compiled functions, then flies run ``--run`` with every ``Compiled.call`` counted and timed
+(``time.perf_counter`` around each call, so the times include the timer's own cost). Prints
+per function name the calls in the flight and the mean time of one, the flight's guidance
+updates, the calls per update, and the CPU time of the counted flight and of one flown again
+without the counting. The load average is printed before and after: on a loaded machine the
+times are longer, the counts are the same.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import os
+import time
+from pathlib import Path
+
+from ssto_cli.guidance.montecarlo import CampaignContext, fly_run
+from ssto_cli.io.cases import load_case
+from ssto_cli.model.atmosphere import standard_atmosphere
+from ssto_cli.model.dynamics import AscentModel
+from ssto_cli.numerics import compiled
+from ssto_cli.reduced.reduce import reduced_trajectory
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load() -> str:
+    return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--case", default=str(ROOT / "configs" / "montecarlo" / "paper-tracker.yaml"))
+    ap.add_argument("--run", type=int, default=1)
+    ap.add_argument("--steps", type=int, default=240)
+    args = ap.parse_args()
+    print(f"before: {load()}")
+    case = load_case(Path(args.case)).case
+    model = AscentModel(case.vehicle, standard_atmosphere())
+    slow = reduced_trajectory(case, model, order=case.guidance.manifold_order, steps=args.steps)
+    ctx = CampaignContext(case, model, slow, 0, "calls")
+    fly_run(ctx, 0)  # the compiled functions built (and compiled to machine code) once
+
+    counts: collections.Counter[str] = collections.Counter()
+    spent: dict[str, float] = collections.defaultdict(float)
+    plain = compiled.Compiled.call
+
+    def counted(self: compiled.Compiled, *values: float) -> tuple[float, ...]:
+        t = time.perf_counter()
+        out = plain(self, *values)
+        spent[self.function.name()] += time.perf_counter() - t
+        counts[self.function.name()] += 1
+        return out
+
+    compiled.Compiled.call = counted  # type: ignore[method-assign]
+    c = time.process_time()
+    record = fly_run(ctx, args.run)
+    cpu_counted = time.process_time() - c
+    compiled.Compiled.call = plain  # type: ignore[method-assign]
+    c = time.process_time()
+    fly_run(ctx, args.run)
+    cpu = time.process_time() - c
+    updates = round(record["figures"]["time_to_final_mach_s"] * case.guidance.update_rate) \
+        if record["success"] else None
+    for name, n in counts.most_common():
+        print(f"{name:28s} {n:7d} calls  {1e6 * spent[name] / n:7.1f} us each")
+    total = sum(counts.values())
+    print(f"run {args.run}: {record['end']}, {total} compiled calls"
+          + (f", about {updates} updates, {total / updates:.2f} calls an update"
+             if updates else ""))
+    print(f"CPU of the flight: {cpu:.3f} s ({cpu_counted:.3f} s with the counting)")
+    print(f"after: {load()}")
+
+
+if __name__ == "__main__":
+    main()
