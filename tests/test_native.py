@@ -134,3 +134,40 @@ def test_sigma_at_is_numpys_interp():
                          [0.0, 10e3, 30e3, 90e3, 9e4 + 1e-9, -np.inf, np.inf]])
     assert all(p.sigma_at(float(x)) == float(p.sigma(float(x))) for x in xs)
     assert AltitudeProfile((0.0,), (0.03,)).sigma_at(5.0) == 0.03
+
+
+def test_guidance_functions_are_the_splines_cell_polynomials_whatever_was_built_first(
+        paper_case):
+    """The guidance's functions write the model's splines as their cell polynomials (to
+    rounding the bspline nodes' values), the level-flight Newton solve inside them too: the
+    same function whether the model's numpy solve (the lift table's bspline nodes) was built
+    before or not. A tabulated C_L, so that the solve has splines."""
+    import dataclasses
+
+    from ssto_cli.guidance.fast import LiftInverter
+    from ssto_cli.model.atmosphere import standard_atmosphere
+    from ssto_cli.model.dynamics import AscentModel
+    from ssto_cli.model.vehicle.aero import TabulatedAero
+
+    aero = paper_case.vehicle.aero
+    mach, alpha = np.linspace(2.0, 26.0, 13), np.linspace(aero.alpha_min, aero.alpha_max, 9)
+    grid_m, grid_a = np.meshgrid(mach, alpha, indexing="ij")
+    table = TabulatedAero.from_grid(mach, alpha, aero.lift_coefficient(grid_m, grid_a),
+                                    aero.drag_coefficient(grid_m, grid_a))
+    vehicle = dataclasses.replace(paper_case.vehicle, aero=table)
+    models = [AscentModel(vehicle, standard_atmosphere()) for _ in range(3)]
+    v, r = 1800.0, models[0].earth_radius + 25e3
+    energy = float(models[0].specific_energy(v, r))
+    models[0].level_alpha(np.array([energy]), np.array([1.1e5]), np.array([r]), 1.0, 0.0, 1)
+    nodes = models[2]  # the same solve with the bspline nodes: the splines' values to rounding
+    x, cmd = ca.SX.sym("x", 2), ca.SX.sym("L")
+    fc = nodes.flight_condition(x[0], x[1])
+    thrust, _ = nodes.propulsion(fc, 1.0, 0.0, 1)
+    by_node = ca.Function("a", [x, cmd], [nodes.alpha_for_normal_force(fc, thrust, cmd)])
+    inverters = [LiftInverter(m) for m in models[:2]]
+    for lift in (2e5, 8e5, 1.5e6):
+        first, second = (inv(v, r, lift, 1, 1.0, 0.0) for inv in inverters)
+        assert first == second
+        assert math.isclose(first[0], float(by_node([v, r], lift)), rel_tol=1e-12)
+    first, second = (inv._fn[1].function for inv in inverters)
+    assert first.n_instructions() == second.n_instructions()

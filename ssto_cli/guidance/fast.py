@@ -271,13 +271,15 @@ class OutputModels:
     def _axial_function(self, mode: int) -> Compiled:
         if mode not in self._axial:
             self._axial[mode] = self.functions.function(
-                f"level_axial_load_{mode}", lambda m: _level_axial_load(m, mode), cse=True)
+                f"level_axial_load_{mode}", lambda m: _level_axial_load(m, mode), cse=True,
+                derivatives=True)
         return self._axial[mode]
 
     def _axial_value_function(self, mode: int) -> Compiled:
         if mode not in self._axial_value:
             self._axial_value[mode] = self.functions.function(
-                f"level_axial_value_{mode}", lambda m: _level_axial_value(m, mode), cse=True)
+                f"level_axial_value_{mode}", lambda m: _level_axial_value(m, mode), cse=True,
+                derivatives=True)
         return self._axial_value[mode]
 
     def _flown_axial_function(self, mode: int) -> Compiled:

@@ -28,6 +28,7 @@ import casadi as ca
 from ssto_cli.model.dispersion import flown_parameters
 from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.numerics.compiled import Compiled, native
+from ssto_cli.numerics.spline import local_forms
 
 __all__ = ["ModelFunctions"]
 
@@ -70,15 +71,22 @@ class ModelFunctions:
                               else self.parameters.symbolic(self._p))
         return self._symbolic
 
-    def function(self, name: str, build: Builder, cse: bool = False) -> Compiled:
+    def function(self, name: str, build: Builder, cse: bool = False,
+                 derivatives: bool = False) -> Compiled:
         """The function ``name`` of the model, built by ``build`` the first time.
 
         ``cse``: common subexpressions eliminated (:meth:`Compiled.from_expressions`).
+        The model's splines are written in their SX form (cell polynomials,
+        :func:`ssto_cli.numerics.spline.local_forms`; a flown model's parametric profiles
+        stay ``bspline`` nodes), their cells found by arithmetic on the uniform grid unless
+        ``derivatives``: ``build`` differentiates the expressions (CasADi cannot
+        differentiate that look-up; it can its default scan of the grid, the same cell).
         """
         key = (*self._key, name)
         hit = _BUILT.get(key)
         if hit is None:
-            inputs, outputs = build(self._expression_model())
+            with local_forms(exact_lookup=not derivatives):
+                inputs, outputs = build(self._expression_model())
             if self._p is not None:
                 inputs = [*inputs, self._p]
             outs = [ca.cse(o) for o in outputs] if cse else list(outputs)

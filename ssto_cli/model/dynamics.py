@@ -22,6 +22,7 @@ the level axial load factor of Eq. (32).
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, NamedTuple
@@ -34,6 +35,7 @@ from ssto_cli.model.vehicle import Vehicle
 from ssto_cli.model.vehicle.propulsion import propellant_mass_flow, total_thrust
 from ssto_cli.numerics import xp
 from ssto_cli.numerics.compiled import Vectorized
+from ssto_cli.numerics.spline import local_form, local_forms
 
 __all__ = [
     "LEVEL_FLIGHT_STEPS", "NEWTON_BAND", "NEWTON_STEPS", "AscentModel", "Forces",
@@ -51,7 +53,7 @@ LEVEL_FLIGHT_STEPS = 6
 """Newton steps of the level-flight condition: five reach machine precision (2e-16 rad after
 clamping to the alpha range) over M 3-25, 6-108 km and every throttle setting of Eq. (22)
 (``scripts/level_alpha_check.py``); one more for margin."""
-_CACHE_KEYS = ("_newton_step", "_level_alpha_solver")
+_CACHE_KEYS = ("_newton_steps", "_level_alpha_solver")
 
 
 class FlightCondition(NamedTuple):
@@ -260,7 +262,7 @@ class AscentModel:
 
         Arguments are CasADi ``SX`` expressions (or numbers); so is the result.
         """
-        step = self._newton_step
+        step = self._newton_step()
         aero = self.vehicle.aero
         lo, hi = NEWTON_BAND
         a_k = ca.SX(0.5 * (aero.alpha_min + aero.alpha_max))
@@ -269,13 +271,30 @@ class AscentModel:
         return a_k
 
     @cached_property
+    def _newton_steps(self) -> dict[bool, ca.Function]:
+        return {}
+
     def _newton_step(self) -> ca.Function:
-        """One Newton step of :meth:`alpha_for_normal_force`: (alpha, M, q, T, F) -> alpha."""
-        alpha, mach, q, thrust, force = (ca.SX.sym(n) for n in ("alpha", "M", "q", "T", "F"))
-        fc = FlightCondition(0.0, 0.0, 0.0, mach, q)
-        f = self.lift_force(fc, alpha) + thrust * ca.sin(alpha) - force
-        return ca.Function("normal_force_newton_step", [alpha, mach, q, thrust, force],
-                           [alpha - f / ca.jacobian(f, alpha)])
+        """One Newton step of :meth:`alpha_for_normal_force`: (alpha, M, q, T, F) -> alpha.
+
+        Built once per form of the splines (:func:`ssto_cli.numerics.spline.local_form`),
+        so that a solve written inside ``local_forms`` has a tabulated lift's cell
+        polynomials and one written outside its ``bspline`` call nodes, whichever was
+        written first; the cells by CasADi's scan even inside ``local_forms(exact_lookup=
+        True)``, since the step is the lift's derivative (which the exact look-up has not).
+        """
+        active = local_form()[0]
+        fn = self._newton_steps.get(active)
+        if fn is None:
+            alpha, mach, q, thrust, force = (ca.SX.sym(n)
+                                             for n in ("alpha", "M", "q", "T", "F"))
+            fc = FlightCondition(0.0, 0.0, 0.0, mach, q)
+            with local_forms() if active else contextlib.nullcontext():
+                f = self.lift_force(fc, alpha) + thrust * ca.sin(alpha) - force
+                slope = ca.jacobian(f, alpha)
+            fn = self._newton_steps[active] = ca.Function(
+                "normal_force_newton_step", [alpha, mach, q, thrust, force], [alpha - f / slope])
+        return fn
 
     @cached_property
     def _level_alpha_solver(self) -> Vectorized:

@@ -90,8 +90,8 @@ from ssto_cli.numerics.cachedir import cache_directory
 if TYPE_CHECKING:
     from scipy.interpolate import BSpline
 
-__all__ = ["BSpline1D", "BSpline2D", "SplineStack1D", "SplineStack2D", "local_forms",
-           "pchip_coefficients", "share_cells"]
+__all__ = ["BSpline1D", "BSpline2D", "SplineStack1D", "SplineStack2D", "local_form",
+           "local_forms", "pchip_coefficients", "share_cells"]
 
 # Derived objects rebuilt on demand (CasADi functions and Python lists are not pickled).
 _CACHE_KEYS = ("_casadi_function", "_casadi_local", "_lists")
@@ -473,6 +473,14 @@ def local_forms(exact_lookup: bool = False) -> Iterator[None]:
 
 def _local_active() -> bool:
     return _LOCAL.depth > 0
+
+
+def local_form() -> tuple[bool, bool]:
+    """(inside :func:`local_forms`, its ``exact_lookup``): the form splines take here.
+
+    For a cache of expressions built from splines, which must keep one per form.
+    """
+    return _LOCAL.depth > 0, _LOCAL.depth > 0 and _LOCAL.exact
 
 
 _MEMO = 32
