@@ -1,7 +1,7 @@
 """The compiled calls of one dispersed flight: how many of each function, and their time.
 
 Usage: python benchmarks/flight_calls_bench.py [--case configs/montecarlo/paper-tracker.yaml]
-       [--run 1] [--steps 240]
+       [--run 1] [--steps 240] [--profile N]
 
 Builds the case's slow trajectory, flies run 0 of its campaign (seed 0) to build the
 compiled functions, then flies run ``--run`` with every ``Compiled.call`` counted and timed
@@ -9,20 +9,25 @@ compiled functions, then flies run ``--run`` with every ``Compiled.call`` counte
 per function name the calls in the flight and the mean time of one, the flight's guidance
 updates, the calls per update, and the CPU time of the counted flight and of one flown again
 without the counting. The load average is printed before and after: on a loaded machine the
-times are longer, the counts are the same.
+times are longer, the counts are the same. ``--profile N``: the run flown a third time under
+cProfile, its N functions of most own time printed (the profiler's cost inflates the
+Python part).
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
+import cProfile
 import os
+import pstats
 import time
 from pathlib import Path
 
 from ssto_cli.guidance.montecarlo import CampaignContext, fly_run
 from ssto_cli.io.cases import load_case
 from ssto_cli.model.atmosphere import standard_atmosphere
+from ssto_cli.model.case import Case
 from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.numerics import compiled
 from ssto_cli.reduced.reduce import reduced_trajectory
@@ -34,17 +39,23 @@ def load() -> str:
     return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
+def campaign(case_file: str, steps: int, fingerprint: str) -> tuple[Case, CampaignContext]:
+    """The case and its campaign at seed 0, the slow trajectory built (``steps`` steps)."""
+    case = load_case(Path(case_file)).case
+    model = AscentModel(case.vehicle, standard_atmosphere())
+    slow = reduced_trajectory(case, model, order=case.guidance.manifold_order, steps=steps)
+    return case, CampaignContext(case, model, slow, 0, fingerprint)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--case", default=str(ROOT / "configs" / "montecarlo" / "paper-tracker.yaml"))
     ap.add_argument("--run", type=int, default=1)
     ap.add_argument("--steps", type=int, default=240)
+    ap.add_argument("--profile", type=int, default=0)
     args = ap.parse_args()
     print(f"before: {load()}")
-    case = load_case(Path(args.case)).case
-    model = AscentModel(case.vehicle, standard_atmosphere())
-    slow = reduced_trajectory(case, model, order=case.guidance.manifold_order, steps=args.steps)
-    ctx = CampaignContext(case, model, slow, 0, "calls")
+    case, ctx = campaign(args.case, args.steps, "calls")
     fly_run(ctx, 0)  # the compiled functions built (and compiled to machine code) once
 
     counts: collections.Counter[str] = collections.Counter()
@@ -75,6 +86,10 @@ def main() -> None:
           + (f", about {updates} updates, {total / updates:.2f} calls an update"
              if updates else ""))
     print(f"CPU of the flight: {cpu:.3f} s ({cpu_counted:.3f} s with the counting)")
+    if args.profile:
+        profile = cProfile.Profile()
+        profile.runcall(fly_run, ctx, args.run)
+        pstats.Stats(profile).sort_stats("tottime").print_stats(args.profile)
     print(f"after: {load()}")
 
 
