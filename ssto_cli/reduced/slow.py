@@ -24,9 +24,11 @@ fall with altitude), the load factors are checked at each candidate.
 
 from __future__ import annotations
 
-import dataclasses
+import hashlib
+import pickle
 from dataclasses import dataclass, field
 from itertools import accumulate
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -34,7 +36,7 @@ import numpy as np
 from ssto_cli.model.case import Constraints
 from ssto_cli.model.dynamics import LEVEL_FLIGHT_STEPS, AscentModel
 from ssto_cli.model.vehicle.propulsion import propellant_mass_flow, total_thrust
-from ssto_cli.numerics.compiled import Vectorized
+from ssto_cli.numerics.compiled import Vectorized, load_native
 from ssto_cli.numerics.spline import local_forms
 from ssto_cli.results.figures import ACTIVE_FRACTION
 
@@ -117,6 +119,41 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     hit = _COMPILED.get(key)
     if hit is not None and hit[0] is model:
         return hit[1]
+    from ssto_cli.reduced.cache import native_directory  # (cache imports this module)
+
+    directory = native_directory()
+    digest = None if directory is None else _model_digest(model)
+    loaded = None if digest is None else load_native("slow_objective", digest, directory)
+    fn = Vectorized(loaded) if loaded is not None else _built_objective(model, directory,
+                                                                         digest)
+    if len(_COMPILED) >= 8:
+        _COMPILED.clear()
+    _COMPILED[key] = (model, fn)
+    return fn
+
+
+def _model_digest(model: AscentModel) -> str | None:
+    """What determines the compiled Eq. (21): the package's code and the pickled model.
+
+    Its library is named by this digest (:func:`ssto_cli.numerics.compiled.load_native`), so
+    a later process loads it without building the expressions and their spline tables (about
+    0.35 s of CPU). None when the model cannot be pickled (the library is then named by the
+    function's serialized form, built each time).
+    """
+    from ssto_cli.reduced.cache import code_digest
+
+    try:
+        data = pickle.dumps(model, protocol=4)
+    except (pickle.PicklingError, TypeError, AttributeError):
+        return None
+    h = hashlib.sha256(b"slow_objective\0" + code_digest().encode())
+    h.update(data)
+    return h.hexdigest()
+
+
+def _built_objective(model: AscentModel, directory: Path | None, digest: str | None
+                     ) -> Vectorized:
+    """The expressions of :func:`_compiled_objective`, compiled into ``directory``."""
     symbols = [ca.SX.sym(n) for n in _INPUTS]
     h, energy, mass, eta_ab, eta_r, mode = symbols[:6]
     limits = symbols[6:]
@@ -155,49 +192,42 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
         feasible = ca.logic_and(feasible, ca.logic_or(ca.logic_not(on), value <= limit))
     out = ca.vertcat(j, alpha, axial, normal, reach, lift, drag, thrust, mdot, isp, v,
                      fc.mach, fc.dynamic_pressure, heating, feasible)
-    from ssto_cli.reduced.cache import native_directory  # (cache imports this module)
-
-    fn = Vectorized.from_expressions("slow_objective", symbols, [out],
-                                     native_directory=native_directory())
-    if len(_COMPILED) >= 8:
-        _COMPILED.clear()
-    _COMPILED[key] = (model, fn)
-    return fn
+    return Vectorized.from_expressions("slow_objective", symbols, [out],
+                                       native_directory=directory, native_key=digest)
 
 
 class _Grid:
-    """Coarse grids end to end: the altitudes, each point's grid, and what depends on h alone.
+    """A coarse grid ``numpy.linspace(lowest, highest, samples)`` with what depends on h alone.
 
-    ``h``, ``owner`` (the index of each point's grid), mu/r and the density there (the
-    model's atmosphere, numpy), read-only: :func:`_screened` uses them.
+    ``h``, mu/r and the density there (the model's atmosphere, numpy), read-only:
+    :func:`_screened` uses them.
     """
 
-    def __init__(self, model: AscentModel, grids: tuple[tuple[float, float, int], ...]) -> None:
-        self.h = h = np.concatenate([np.linspace(lo, hi, n) for lo, hi, n in grids])
-        self.owner = np.arange(len(grids)).repeat([n for _, _, n in grids])
-        r = model.earth_radius + h
+    def __init__(self, model: AscentModel, lowest: float, highest: float, samples: int
+                 ) -> None:
+        self.h = np.linspace(lowest, highest, samples)
+        r = model.earth_radius + self.h
         self.mu_r = model.mu / r
         self.density = model.flight_condition(np.ones_like(r), r).density
-        for kept in (self.h, self.owner, self.mu_r, self.density):
+        for kept in (self.h, self.mu_r, self.density):
             kept.setflags(write=False)
 
 
-_GRIDS: dict[tuple[int, tuple[tuple[float, float, int], ...]], tuple[AscentModel, _Grid]] = {}
+_GRIDS: dict[tuple[int, float, float, int], tuple[AscentModel, _Grid]] = {}
 
 
-def _coarse_grid(model: AscentModel, grids: tuple[tuple[float, float, int], ...]) -> _Grid:
-    """The coarse grids ``(lowest, highest, samples)`` end to end (:class:`_Grid`).
+def _coarse_grid(model: AscentModel, lowest: float, highest: float, samples: int) -> _Grid:
+    """The coarse grid (:class:`_Grid`), kept per model.
 
-    Each is ``numpy.linspace(lowest, highest, samples)``; kept per model, since the states
-    of a march share their altitude range.
+    The states of a march share their altitude range.
     """
-    key = (id(model), grids)
+    key = (id(model), lowest, highest, samples)
     hit = _GRIDS.get(key)
     if hit is not None and hit[0] is model:
         return hit[1]
     if len(_GRIDS) >= 64:
         _GRIDS.clear()
-    grid = _GRIDS[key] = (model, _Grid(model, grids))
+    grid = _GRIDS[key] = (model, _Grid(model, lowest, highest, samples))
     return grid[1]
 
 
@@ -207,25 +237,26 @@ the compiled function's differ (about 1e-15), so a point it drops is one the com
 finds infeasible too."""
 
 
-def _screened(model: AscentModel, constraints: Constraints, grid: _Grid,
-              energy: np.ndarray) -> np.ndarray | None:
+def _screened(model: AscentModel, constraints: Constraints, mu_r: np.ndarray,
+              density: np.ndarray, energy: np.ndarray) -> np.ndarray | None:
     """The coarse points worth evaluating: q and Q within their limits (numpy), or None (all).
 
     At fixed E both fall with altitude, from the density alone (q = rho V^2/2 and Eq. 7's
     K sqrt(rho) V^3, V^2 = 2 (E + mu/r)): where either exceeds its limit by more than
     :data:`SCREEN_MARGIN`, the point is infeasible whatever the throttles, so it is left out
-    of the compiled evaluation (its J is -inf). ``energy`` is each point's E.
+    of the compiled evaluation (its J is -inf). ``mu_r``, ``density`` and ``energy`` are
+    each point's mu/r, density and E.
     """
     q_on, heat_on = constraints.dynamic_pressure.enabled, constraints.heating.enabled
     if not (q_on or heat_on):
         return None
-    v2 = 2.0 * (energy + grid.mu_r)
+    v2 = 2.0 * (energy + mu_r)
     keep = np.ones(v2.size, bool)
     if q_on:
-        keep &= 0.5 * grid.density * v2 <= constraints.dynamic_pressure.limit * (
+        keep &= 0.5 * density * v2 <= constraints.dynamic_pressure.limit * (
             1.0 + SCREEN_MARGIN)
     if heat_on:
-        keep &= model.heating_constant * np.sqrt(grid.density) * np.maximum(v2, 0.0) ** 1.5 <= (
+        keep &= model.heating_constant * np.sqrt(density) * np.maximum(v2, 0.0) ** 1.5 <= (
             constraints.heating.limit * (1.0 + SCREEN_MARGIN))
     return keep.nonzero()[0]
 
@@ -397,10 +428,16 @@ def _best_on_grids(model: AscentModel, constraints: Constraints,
     par = np.array([(s.energy, s.mass, *s.setting) for s in searches]).T
     lowest = [s.bounds[0] for s in searches]
     highest = [s.bounds[1] for s in searches]
-    coarse_grid = _coarse_grid(model, tuple((*s.bounds, s.samples) for s in searches))
-    grid, owner_of = coarse_grid.h, coarse_grid.owner
+    # the coarse grids end to end
+    parts = [_coarse_grid(model, *s.bounds, s.samples) for s in searches]
+    if n == 1:
+        grid, mu_r, density = parts[0].h, parts[0].mu_r, parts[0].density
+    else:
+        grid, mu_r, density = (np.concatenate([getattr(g, k) for g in parts])
+                               for k in ("h", "mu_r", "density"))
+    owner_of = np.arange(n).repeat([s.samples for s in searches])
     coarse = _Points(model, constraints, grid, owner_of, par,
-                     _screened(model, constraints, coarse_grid, par[0][owner_of]))
+                     _screened(model, constraints, mu_r, density, par[0][owner_of]))
     ok = coarse.ok
     jm = coarse.objective
     # each point against its neighbours within its search (the ends are maxima on that side)
@@ -591,5 +628,6 @@ def _with_active(constraints: Constraints, sc: SlowControl) -> SlowControl:
     for name, value in values.items():
         c = getattr(constraints, name)
         if c.enabled and value >= ACTIVE_FRACTION * c.limit:
-            return dataclasses.replace(sc, active=name)
+            return SlowControl(sc.altitude, sc.alpha, sc.eta_ab, sc.eta_r, sc.mode,
+                               sc.objective, name, sc.flight)
     return sc
