@@ -142,6 +142,9 @@ parameters:
      "constraints.heating.limit", "positive"),
     ("command: reduce\nparameters:\n  constraints.heating: ['1 Pa']\n",
      "parameters.constraints.heating", "section"),
+    # a union's tag is no field (it once read as the section before it)
+    ("command: reduce\nparameters:\n  initial.vehicle-file: ['1 Pa']\n",
+     "parameters.initial.vehicle-file", "unknown path: no field 'vehicle-file' in initial"),
     ("command: launch\nparameters:\n  constraints.heating.limit: ['400 BTU/ft**2/s']\n",
      "command", "expected 'optimize', 'reduce' or 'guide'"),
     ("command: reduce\noptions: ['--order', '7']\nparameters:\n  target.final_mach: [21]\n",
@@ -393,11 +396,13 @@ def read_summary(directory: Path) -> list[dict[str, str]]:
 
 
 def test_a_failing_case_does_not_stop_the_others(tmp_path):
-    # M 26 is beyond the slow manifold (it ends near M 24): that reduce run exits 1
+    # M 26 is beyond the slow manifold (it ends near M 24): that reduce run exits 1. The sweep
+    # and `show` run in this process (CliRunner), the cases as their own processes: the
+    # sweep's process is the interrupted and the Dask sweeps' subject, below
     path = sweep_file(tmp_path, REDUCE_TWO)
     out = tmp_path / "out"
-    res = ssto("sweep", str(path), "--out", str(out), "--jobs", "2")
-    assert res.returncode == 1, res.stderr
+    res = runner.invoke(app, ["sweep", str(path), "--out", str(out), "--jobs", "2"])
+    assert res.exit_code == 1, res.output
     rows = read_summary(out)
     assert [r["status"] for r in rows] == ["ok", "failed"]
     assert float(rows[0]["fuel_to_mach21_kg"]) == pytest.approx(60_000, rel=0.02)
@@ -408,8 +413,8 @@ def test_a_failing_case_does_not_stop_the_others(tmp_path):
         assert h5["cases/fuel_to_mach21_kg"][0] == pytest.approx(60_000, rel=0.02)
         assert h5.attrs["command"] == "reduce"
     # the ok case's result is a real reduce result of the resolved case
-    show = ssto("show", str(out / rows[0]["result"]), "--json")
-    assert '"kind": "reduce"' in show.stdout
+    show = runner.invoke(app, ["show", str(out / rows[0]["result"]), "--json"])
+    assert show.exit_code == 0 and '"kind": "reduce"' in show.stdout
 
 
 def test_interrupted_sweep_reruns_only_what_is_not_finished(tmp_path):
