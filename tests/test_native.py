@@ -173,6 +173,13 @@ def test_flown_functions_with_the_draws_as_an_input_are_the_flown_model(paper_mo
                                    np.asarray(rates(y, u)).ravel(), rtol=1e-13, atol=0)
                 step = dyn.step(mode).call(*y, *u, 0.1)
                 assert step[5] == dyn.mach.call(*step[:4])[0]
+                # the air data and the axial load at the step's end, read by the next update
+                y1 = step[:4]
+                fresh = OutputModels(flown, where)
+                e1 = float(flown.specific_energy(y1[0], y1[2]))
+                assert np.allclose(step[6:12], fresh.atmosphere(y1[2], e1), rtol=1e-12, atol=0)
+                assert math.isclose(step[12], fresh.flown_axial_load(
+                    y1[0], y1[2], y1[3], u[0], mode, u[1], u[2]), rel_tol=1e-12)
                 v, r, m, alpha = y[0], y[2], y[3], 0.05
                 fc = flown.flight_condition(v, r)
                 thrust, _ = flown.propulsion(fc, 0.9, 0.1, mode)
@@ -194,3 +201,40 @@ def test_sigma_at_is_numpys_interp():
                          [0.0, 10e3, 30e3, 90e3, 9e4 + 1e-9, -np.inf, np.inf]])
     assert all(p.sigma_at(float(x)) == float(p.sigma(float(x))) for x in xs)
     assert AltitudeProfile((0.0,), (0.03,)).sigma_at(5.0) == 0.03
+
+
+def test_guidance_functions_are_the_splines_cell_polynomials_whatever_was_built_first(
+        paper_case):
+    """The guidance's functions write the model's splines as their cell polynomials (to
+    rounding the bspline nodes' values), the level-flight Newton solve inside them too: the
+    same function whether the model's numpy solve (the lift table's bspline nodes) was built
+    before or not. A tabulated C_L, so that the solve has splines."""
+    import dataclasses
+
+    from ssto_cli.guidance.fast import LiftInverter
+    from ssto_cli.model.atmosphere import standard_atmosphere
+    from ssto_cli.model.dynamics import AscentModel
+    from ssto_cli.model.vehicle.aero import TabulatedAero
+
+    aero = paper_case.vehicle.aero
+    mach, alpha = np.linspace(2.0, 26.0, 13), np.linspace(aero.alpha_min, aero.alpha_max, 9)
+    grid_m, grid_a = np.meshgrid(mach, alpha, indexing="ij")
+    table = TabulatedAero.from_grid(mach, alpha, aero.lift_coefficient(grid_m, grid_a),
+                                    aero.drag_coefficient(grid_m, grid_a))
+    vehicle = dataclasses.replace(paper_case.vehicle, aero=table)
+    models = [AscentModel(vehicle, standard_atmosphere()) for _ in range(3)]
+    v, r = 1800.0, models[0].earth_radius + 25e3
+    energy = float(models[0].specific_energy(v, r))
+    models[0].level_alpha(np.array([energy]), np.array([1.1e5]), np.array([r]), 1.0, 0.0, 1)
+    nodes = models[2]  # the same solve with the bspline nodes: the splines' values to rounding
+    x, cmd = ca.SX.sym("x", 2), ca.SX.sym("L")
+    fc = nodes.flight_condition(x[0], x[1])
+    thrust, _ = nodes.propulsion(fc, 1.0, 0.0, 1)
+    by_node = ca.Function("a", [x, cmd], [nodes.alpha_for_normal_force(fc, thrust, cmd)])
+    inverters = [LiftInverter(m) for m in models[:2]]
+    for lift in (2e5, 8e5, 1.5e6):
+        first, second = (inv(v, r, lift, 1, 1.0, 0.0) for inv in inverters)
+        assert first == second
+        assert math.isclose(first[0], float(by_node([v, r], lift)), rel_tol=1e-12)
+    first, second = (inv._fn[1].function for inv in inverters)
+    assert first.n_instructions() == second.n_instructions()
