@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ssto_cli.model.dynamics import AscentModel
-from ssto_cli.numerics.compiled import Compiled, native
+from ssto_cli.numerics.compiled import Compiled, Vectorized, native
 
 
 def _function() -> ca.Function:
@@ -35,6 +35,26 @@ def test_native_is_the_virtual_machine_in_c(tmp_path):
     assert library.stat().st_mtime_ns == stamp
     # beside it only its lock file: no partial library left over
     assert sorted(p.name for p in tmp_path.iterdir()) == [library.stem + ".lock", library.name]
+
+
+def test_a_chunked_map_in_the_library_is_the_map_of_points(tmp_path):
+    """Vectorized with ``chunk``: the library's map of 8 points, mapped over the chunks,
+    gives the scalar function's values at each point, bit for bit."""
+    fn = _function()
+    chunked = native(fn.map("cube_root_8", "serial", 8, [], []), tmp_path)
+    if chunked is fn:
+        pytest.skip("no C compiler")
+    point, eight = Vectorized(native(fn, tmp_path)), Vectorized(chunked, chunk=8)
+    rng = np.random.default_rng(2)
+    x, y = rng.uniform(0.5, 3.0, 40), rng.uniform(0.1, 20.0, 40)
+    inputs = eight.inputs(40)
+    inputs[0], inputs[1] = x, y
+    assert np.array_equal(eight.evaluate(40), point(x, y))
+    # a call pads to a multiple of 8 and drops the padding's outputs
+    assert np.array_equal(eight(x[:13], y[:13]), point(x[:13], y[:13]))
+    assert np.array_equal(eight(x[3], y[3]), point(x[3], y[3]))
+    with pytest.raises(ValueError, match="multiple of 8"):
+        eight.inputs(12)
 
 
 def test_a_library_asked_for_at_once_is_compiled_once(tmp_path, monkeypatch):

@@ -163,3 +163,30 @@ def test_searches_evaluated_together_are_each_the_search_alone(paper_case, paper
         assert sc == alone  # altitude, alpha, throttles, mode, objective and active limit
         assert sc.flight == alone.flight
     assert len({sc.altitude for sc in together if sc is not None}) == 6
+
+
+def test_narrow_grids_unscreened_give_the_screened_search(paper_case, paper_model, monkeypatch):
+    """A grid under SCREENED_SAMPLES (the first-order correction's 13 points around r_o) is
+    evaluated whole: the same slow control as with its points screened for q and Q."""
+    from ssto_cli.reduced import slow
+
+    model, cons = paper_model, paper_case.constraints
+    m0 = paper_case.initial.mass
+    requests = [  # across the q boundary (about 15 km at M 3.2), the heating's at M 19
+        slow.SearchRequest(*_state(model, 3.2, 14e3, m0), (10e3, 22e3), 13),
+        slow.SearchRequest(*_state(model, 19.0, 40e3, 0.62 * m0), (36e3, 44e3), 13),
+        slow.SearchRequest(*_state(model, 12.0, 32e3, 0.8 * m0), (30e3, 33e3), 13,
+                           [(1.0, 0.0, 1)]),
+    ]
+    assert not slow._coarse_grid(model, 10e3, 22e3, 13).density.any()
+    whole = slow.search_slow_controls(model, cons, requests)
+    monkeypatch.setattr(slow, "SCREENED_SAMPLES", 1)
+    grid = slow._coarse_grid(model, 10e3, 22e3, 13)
+    energy = np.full(13, requests[0].energy)
+    kept = slow._screened(model, cons, grid.mu_r, grid.density, energy)
+    assert kept is not None and 0 < kept.size < 13  # the screen drops points here
+    screened = slow.search_slow_controls(model, cons, requests)
+    assert [sc.active for sc in whole] == ["dynamic_pressure", "heating", "axial_load"]
+    for a, b in zip(whole, screened, strict=True):
+        assert a == b
+        assert a.flight == b.flight

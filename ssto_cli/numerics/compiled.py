@@ -242,15 +242,28 @@ class Vectorized:
         The scalar function.
     shared
         Indices of the inputs that are the same at every point.
+    chunk
+        Points a call of ``function`` evaluates: 1 for a scalar function, else ``function``
+        is the scalar function's map of ``chunk`` points (``Function.map``, compiled with it
+        by :func:`native`), each input a row of ``chunk`` values and each output a matrix of
+        ``chunk`` columns; it is mapped over ``n / chunk`` chunks, so :meth:`inputs` and
+        :meth:`evaluate` take a multiple of ``chunk`` points. A map of a library's function
+        costs about a quarter of a microsecond a point to call it (CasADi's runtime sets up
+        each call), a map inside the library almost nothing: with ``chunk`` points a call,
+        that cost is paid once per chunk. The values are the same.
 
     Notes
     -----
     Not re-entrant (see :class:`Compiled`).
     """
 
-    def __init__(self, function: ca.Function, shared: Sequence[int] = ()) -> None:
+    def __init__(self, function: ca.Function, shared: Sequence[int] = (), chunk: int = 1
+                 ) -> None:
         self.function = function
         self.shared = tuple(shared)
+        self.chunk = int(chunk)
+        if self.chunk != 1 and self.shared:
+            raise ValueError("Vectorized: chunk with shared inputs")
         self._maps: dict[int, Compiled] = {}
         self._views: dict[int, np.ndarray] = {}  # :meth:`inputs`
 
@@ -272,15 +285,19 @@ class Vectorized:
     def _mapped(self, n: int) -> Compiled:
         fn = self._maps.get(n)
         if fn is None:
+            if n % self.chunk:
+                raise ValueError(f"Vectorized: {n} points, not a multiple of {self.chunk}")
             fn = self._maps[n] = Compiled(self.function.map(
-                f"{self.function.name()}_{n}", "serial", n, list(self.shared), []))
+                f"{self.function.name()}_{n}", "serial", n // self.chunk, list(self.shared),
+                []))
         return fn
 
     def inputs(self, n: int) -> np.ndarray:
         """The input array of the map of ``n`` points, to fill before :meth:`evaluate`.
 
         An array (inputs, n), a view of the map's own buffers: row i is input i at the
-        points. Only for a function whose every input is a scalar and none ``shared``.
+        points. Only for a function whose every input is a scalar (a row of ``chunk``) and
+        none ``shared``.
         """
         view = self._views.get(n)
         if view is None:
@@ -300,7 +317,20 @@ class Vectorized:
         return fn._all_out.reshape((n, -1)).T.copy()
 
     def __call__(self, *args: float | np.ndarray) -> np.ndarray:
-        """Outputs at the broadcast points: an array (rows of the outputs, *points' shape)."""
+        """Outputs at the broadcast points: an array (rows of the outputs, *points' shape).
+
+        With ``chunk`` over 1 the points are padded to a multiple of it (with the first
+        point's inputs, its outputs discarded).
+        """
+        if self.chunk != 1:
+            shape = np.broadcast_shapes(*(np.shape(a) for a in args))
+            n = int(np.prod(shape))
+            size = max(-(-n // self.chunk) * self.chunk, self.chunk)
+            x = self.inputs(size)
+            for row, a in zip(x, args, strict=True):
+                row[:n] = np.broadcast_to(np.asarray(a, float), shape).ravel()
+                row[n:] = row[0] if n else 0.0
+            return self.evaluate(size)[:, :n].reshape((-1, *shape))
         first = args[0]
         if (not self.shared and isinstance(first, np.ndarray) and first.ndim == 1 and first.size
                 and all(isinstance(a, np.ndarray) and a.shape == first.shape for a in args)):

@@ -103,6 +103,12 @@ _COMPILED: dict[int, tuple[AscentModel, Vectorized]] = {}
 _NATIVE_NAME = "slow_eq21"
 """The compiled Eq. (21)'s name, and its library's in the cache (with the model's digest)."""
 
+CHUNK = 8
+"""Points of one call of the compiled Eq. (21): its library holds the point function's map of
+CHUNK points (:class:`ssto_cli.numerics.compiled.Vectorized`'s ``chunk``), so CasADi's
+runtime sets a call up once per CHUNK points, not per point; a call takes a multiple of
+CHUNK points (:class:`_Points` pads)."""
+
 
 def _compiled_objective(model: AscentModel) -> Vectorized:
     """Eq. (21) in level flight at an altitude, a slow state and a throttle setting.
@@ -128,8 +134,8 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
     directory = native_directory()
     digest = None if directory is None else _model_digest(model)
     loaded = None if digest is None else load_native(_NATIVE_NAME, digest, directory)
-    fn = Vectorized(loaded) if loaded is not None else _built_objective(model, directory,
-                                                                         digest)
+    fn = (Vectorized(loaded, chunk=CHUNK) if loaded is not None
+          else _built_objective(model, directory, digest))
     if len(_COMPILED) >= 8:
         _COMPILED.clear()
     _COMPILED[key] = (model, fn)
@@ -137,7 +143,7 @@ def _compiled_objective(model: AscentModel) -> Vectorized:
 
 
 def _model_digest(model: AscentModel) -> str | None:
-    """What determines the compiled Eq. (21): the package's code and the pickled model.
+    """What determines the compiled Eq. (21): the package's code, :data:`CHUNK` and the model.
 
     Its library is named by this digest (:func:`ssto_cli.numerics.compiled.load_native`), so
     a later process loads it without building the expressions and their spline tables (about
@@ -150,7 +156,7 @@ def _model_digest(model: AscentModel) -> str | None:
         data = pickle.dumps(model, protocol=4)
     except (pickle.PicklingError, TypeError, AttributeError):
         return None
-    h = hashlib.sha256(_NATIVE_NAME.encode() + b"\0" + code_digest().encode())
+    h = hashlib.sha256(f"{_NATIVE_NAME}\0{CHUNK}\0{code_digest()}".encode())
     h.update(data)
     return h.hexdigest()
 
@@ -162,15 +168,17 @@ def _built_objective(model: AscentModel, directory: Path | None, digest: str | N
     One SX function per engine mode (that mode's decks only), joined by a CasADi switch on
     the mode's input (``Function.conditional``), so a point evaluates its own mode's decks
     and not every mode's: the values are those of one function selecting the mode's deck
-    values (``if_else``), bit for bit, with a tenth fewer instructions a point.
+    values (``if_else``), bit for bit, with a tenth fewer instructions a point. The library
+    holds its map of :data:`CHUNK` points.
     """
     symbols = [ca.MX.sym(n) for n in _INPUTS]
     branches = [_mode_function(model, k) for k in range(len(model.vehicle.engine.modes))]
     switch = ca.Function.conditional("slow_modes", branches, branches[-1])
     mode = _INPUTS.index("mode")
     out = switch(symbols[mode], *symbols[:mode], *symbols[mode + 1:])
-    fn = ca.Function(_NATIVE_NAME, symbols, [out])
-    return Vectorized(native(fn, directory, digest))
+    point = ca.Function(f"{_NATIVE_NAME}_point", symbols, [out])
+    fn = point.map(_NATIVE_NAME, "serial", CHUNK, [], [])
+    return Vectorized(native(fn, directory, digest), chunk=CHUNK)
 
 
 def _mode_function(model: AscentModel, mode: int) -> ca.Function:
@@ -217,11 +225,19 @@ def _mode_function(model: AscentModel, mode: int) -> ca.Function:
     return ca.Function(f"slow_mode{mode}", symbols, [ca.cse(out)])
 
 
+SCREENED_SAMPLES = 32
+"""Grids of fewer samples are neither screened (:func:`_screened`) nor kept: the first-order
+correction's narrow grids around r_o (13 samples, a new range at every step), whose points
+are nearly all evaluated anyway, so that looking their density up in numpy would cost more
+than it saves."""
+
+
 class _Grid:
     """A coarse grid ``numpy.linspace(lowest, highest, samples)`` with what depends on h alone.
 
     ``h``, mu/r and the density there (the model's atmosphere, numpy), read-only:
-    :func:`_screened` uses them.
+    :func:`_screened` uses them. A grid of fewer than :data:`SCREENED_SAMPLES` samples has
+    zero for its density: q and Q are then zero, so the screen keeps every point.
     """
 
     def __init__(self, model: AscentModel, lowest: float, highest: float, samples: int
@@ -229,7 +245,8 @@ class _Grid:
         self.h = np.linspace(lowest, highest, samples)
         r = model.earth_radius + self.h
         self.mu_r = model.mu / r
-        self.density = model.flight_condition(np.ones_like(r), r).density
+        self.density = (model.flight_condition(np.ones_like(r), r).density
+                        if samples >= SCREENED_SAMPLES else np.zeros(samples))
         for kept in (self.h, self.mu_r, self.density):
             kept.setflags(write=False)
 
@@ -238,10 +255,12 @@ _GRIDS: dict[tuple[int, float, float, int], tuple[AscentModel, _Grid]] = {}
 
 
 def _coarse_grid(model: AscentModel, lowest: float, highest: float, samples: int) -> _Grid:
-    """The coarse grid (:class:`_Grid`), kept per model.
+    """The coarse grid (:class:`_Grid`), kept per model when it is screened.
 
     The states of a march share their altitude range.
     """
+    if samples < SCREENED_SAMPLES:
+        return _Grid(model, lowest, highest, samples)
     key = (id(model), lowest, highest, samples)
     hit = _GRIDS.get(key)
     if hit is not None and hit[0] is model:
@@ -266,7 +285,7 @@ def _screened(model: AscentModel, constraints: Constraints, mu_r: np.ndarray,
     K sqrt(rho) V^3, V^2 = 2 (E + mu/r)): where either exceeds its limit by more than
     :data:`SCREEN_MARGIN`, the point is infeasible whatever the throttles, so it is left out
     of the compiled evaluation (its J is -inf). ``mu_r``, ``density`` and ``energy`` are
-    each point's mu/r, density and E.
+    each point's mu/r, density and E. None also where every point is kept.
     """
     q_on, heat_on = constraints.dynamic_pressure.enabled, constraints.heating.enabled
     if not (q_on or heat_on):
@@ -279,7 +298,7 @@ def _screened(model: AscentModel, constraints: Constraints, mu_r: np.ndarray,
     if heat_on:
         keep &= model.heating_constant * np.sqrt(density) * np.maximum(v2, 0.0) ** 1.5 <= (
             constraints.heating.limit * (1.0 + SCREEN_MARGIN))
-    return keep.nonzero()[0]
+    return None if keep.all() else keep.nonzero()[0]
 
 
 class _Points:
@@ -297,8 +316,8 @@ class _Points:
 
     PAD = 8
     """With ``pad`` the compiled call takes a multiple of PAD points (one CasADi map per size:
-    the coarse grids' screened sizes vary); without, the points as they are (the zooms' are
-    multiples of :data:`ZOOM_POINTS`)."""
+    the coarse grids' screened sizes vary); without, a multiple of the function's ``chunk``
+    (the zooms' are multiples of :data:`ZOOM_POINTS`). A multiple of :data:`CHUNK`."""
 
     def __init__(self, fn: Vectorized, limits: np.ndarray, h: np.ndarray, owner: np.ndarray,
                  searches: np.ndarray, at: np.ndarray | None = None, pad: bool = True
@@ -308,7 +327,8 @@ class _Points:
         if at is not None:
             h, owner = h[at], owner[at]
         n = h.size
-        size = max(-(-n // self.PAD) * self.PAD, self.PAD) if pad or not n else n
+        step = self.PAD if pad or not n else fn.chunk
+        size = max(-(-n // step) * step, step)
         x = fn.inputs(size)
         x[0, :n] = h
         x[1:6, :n] = searches[:, owner]
