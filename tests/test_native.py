@@ -258,3 +258,40 @@ def test_guidance_functions_are_the_splines_cell_polynomials_whatever_was_built_
         assert math.isclose(first[0], float(by_node([v, r], lift)), rel_tol=1e-12)
     first, second = (inv._fn[1].function for inv in inverters)
     assert first.n_instructions() == second.n_instructions()
+
+
+def _point_function(drag: float = 0.1) -> ca.Function:
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 1)
+    f = ca.vertcat(x[1], ca.sin(x[0]) * u[0] - drag * x[1] ** 2)
+    return ca.Function("toy_all", [x, u], [f, ca.exp(u[0]) * x[0], x[1] ** 2 + u[0] ** 2])
+
+
+def test_the_point_derivatives_are_found_by_their_key(tmp_path, monkeypatch):
+    """A later process loads the compiled per-point derivatives without building them."""
+    from ssto_cli.numerics.compiled import NativeCompiler
+    from ssto_cli.ocp import hessian
+
+    fn = _point_function()
+    key = hessian.derivatives_key(fn)
+    assert key == hessian.derivatives_key(_point_function())  # built again, the same key
+    assert hessian.derivatives_key(_point_function(0.2)) != key
+    vm_jac, vm_hes = hessian._derivatives(fn)  # CasADi's virtual machine
+    compiler = NativeCompiler(tmp_path)
+    monkeypatch.setattr(hessian, "_POINT_FUNCTIONS", {})
+    hessian.point_functions(fn, compiler)
+    if not list(tmp_path.glob("*.so")):
+        pytest.skip("no C compiler")
+    assert sorted(p.name.split("-")[0] for p in tmp_path.glob("*.so")) == ["toy_all_ph",
+                                                                           "toy_all_pj"]
+    # as a new process: nothing kept, and the expressions must not be built again
+    monkeypatch.setattr(hessian, "_POINT_FUNCTIONS", {})
+
+    def built(*args):
+        raise AssertionError("the derivatives were built though their libraries exist")
+
+    monkeypatch.setattr(ca, "hessian", built)
+    jac, hes = hessian.point_functions(_point_function(), compiler)
+    y, w = np.array([0.3, -1.2, 0.7]), np.array([1.0, -2.0, 0.5, 3.0])
+    for a, b in zip(jac(y), vm_jac(y), strict=True):
+        assert np.array_equal(np.asarray(a), np.asarray(b))
+    assert np.array_equal(np.asarray(hes(y, w)), np.asarray(vm_hes(y, w)))

@@ -28,7 +28,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["Compiled", "Vectorized", "load_native", "native"]
+__all__ = ["Compiled", "NativeCompiler", "Vectorized", "load_native", "native"]
 
 NATIVE_FLAGS = ("-O2", "-shared", "-fPIC")
 """The C compiler's flags for :func:`native` (no fast-math: the arithmetic stays IEEE)."""
@@ -103,6 +103,30 @@ def native(function: ca.Function, directory: Path | None, key: str | None = None
         return ca.external(name, str(library))
     except (OSError, subprocess.SubprocessError, RuntimeError):
         return function
+
+
+class NativeCompiler:
+    """:func:`native` and :func:`load_native` bound to one directory.
+
+    ``compiler(function, key=None)`` is ``native(function, directory, key)``;
+    ``compiler.load(name, key)`` is ``load_native(name, key, directory)``: a caller that can
+    name a function's library by a key finds it before building the function (the
+    optimizer's per-point derivatives, ``ssto_cli.ocp.hessian.point_functions``).
+    """
+
+    def __init__(self, directory: Path | None) -> None:
+        self.directory = directory
+
+    def __call__(self, function: ca.Function, key: str | None = None) -> ca.Function:
+        """``function`` as machine code (:func:`native`)."""
+        return native(function, self.directory, key)
+
+    def load(self, name: str, key: str) -> ca.Function | None:
+        """The library compiled for ``name`` and ``key``, or None (:func:`load_native`)."""
+        return load_native(name, key, self.directory)
+
+    def __repr__(self) -> str:
+        return f"NativeCompiler({str(self.directory)!r})"
 
 
 @contextmanager

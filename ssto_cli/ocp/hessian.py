@@ -31,6 +31,8 @@ colouring of the whole matrix, most of them zero at a given point.
 
 from __future__ import annotations
 
+import hashlib
+import types
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -38,7 +40,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-__all__ = ["assembled_hessian", "assembled_jacobian", "point_functions"]
+__all__ = ["assembled_hessian", "assembled_jacobian", "derivatives_key", "point_functions"]
 
 
 @dataclass
@@ -55,7 +57,7 @@ def _sparsity_triplets(sp: ca.Sparsity) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
 
 
-Compiler = Callable[[ca.Function], ca.Function]
+Compiler = Callable[..., ca.Function]
 
 _POINT_FUNCTIONS: dict[tuple[int, int], tuple[Any, ...]] = {}
 """Per-point functions by (point function, compiler): a phase's are the same on every mesh."""
@@ -69,12 +71,40 @@ def point_functions(fn: ca.Function, compiler: Compiler | None = None
 
     At a point y = (x, u): ``jacobian(y)`` gives the outputs stacked and their dense
     Jacobian in y; ``hessian(y, w)`` the dense Hessian in y of w' (outputs). Built once per
-    point function (and passed once through ``compiler``), then kept.
+    point function (and passed once through ``compiler``), then kept. A ``compiler`` with a
+    ``load(name, key)`` method (``ssto_cli.numerics.compiled.NativeCompiler``) is asked
+    first for the two by a key, :func:`derivatives_key` of ``fn``, and given that key with
+    the functions it compiles: a process that finds them builds neither their expressions
+    nor their serialized forms (about 0.35 s of CPU a phase, docs/benchmarks.md).
     """
     key = (id(fn), id(compiler))
     hit = _POINT_FUNCTIONS.get(key)
     if hit is not None and hit[0] is fn and hit[1] is compiler:
         return hit[2], hit[3]
+    load = getattr(compiler, "load", None)
+    digest = derivatives_key(fn) if load is not None else None
+    found = None
+    if load is not None and digest is not None:
+        jacobian, hessian = (load(f"{fn.name()}_{k}", digest) for k in ("pj", "ph"))
+        if jacobian is not None and hessian is not None:
+            found = jacobian, hessian
+    if found is None:
+        jacobian, hessian = _derivatives(fn)
+        if compiler is not None:
+            if digest is not None:
+                jacobian, hessian = compiler(jacobian, key=digest), compiler(hessian, key=digest)
+            else:
+                jacobian, hessian = compiler(jacobian), compiler(hessian)
+    else:
+        jacobian, hessian = found
+    if len(_POINT_FUNCTIONS) >= _KEPT:  # a sweep's cases: the oldest phases' go first
+        del _POINT_FUNCTIONS[next(iter(_POINT_FUNCTIONS))]
+    _POINT_FUNCTIONS[key] = (fn, compiler, jacobian, hessian)
+    return jacobian, hessian
+
+
+def _derivatives(fn: ca.Function) -> tuple[ca.Function, ca.Function]:
+    """The (jacobian, hessian) of :func:`point_functions`, built from ``fn``'s SX."""
     nx, nu = fn.size1_in(0), fn.size1_in(1)
     y = ca.SX.sym("y", nx + nu)
     outs = fn(y[:nx], y[nx:])
@@ -84,12 +114,39 @@ def point_functions(fn: ca.Function, compiler: Compiler | None = None
     jac = ca.jacobian(stacked, y)
     jacobian = ca.Function(f"{fn.name()}_pj", [y], [stacked, ca.densify(jac)])
     hessian = ca.Function(f"{fn.name()}_ph", [y, w], [ca.densify(hess)])
-    if compiler is not None:
-        jacobian, hessian = compiler(jacobian), compiler(hessian)
-    if len(_POINT_FUNCTIONS) >= _KEPT:  # a sweep's cases: the oldest phases' go first
-        del _POINT_FUNCTIONS[next(iter(_POINT_FUNCTIONS))]
-    _POINT_FUNCTIONS[key] = (fn, compiler, jacobian, hessian)
     return jacobian, hessian
+
+
+def derivatives_key(fn: ca.Function) -> str | None:
+    """A digest of what determines :func:`point_functions`' two functions of ``fn``.
+
+    The SHA-256 of ``fn``'s serialized form (which determines it; a third of the size of
+    its derivatives' forms and built in a sixth of their time) and of the code of
+    :func:`_derivatives` that builds them from it (its bytecode, constants and names: an
+    edit of it names other libraries). The CasADi version is in the library's name
+    (``ssto_cli.numerics.compiled``). None when ``fn`` cannot be serialized.
+    """
+    try:
+        form = fn.serialize()
+    except RuntimeError:
+        return None
+    h = hashlib.sha256(b"point derivatives\0")
+    _hash_code(h, _derivatives.__code__)
+    h.update(form.encode())
+    return h.hexdigest()
+
+
+def _hash_code(h: Any, code: types.CodeType) -> None:
+    """Feed ``code``'s bytecode, names and constants to ``h``, its nested code objects' too.
+
+    (A nested code object's ``repr`` holds its address, which differs between processes.)
+    """
+    h.update(code.co_code + b"\0" + repr(code.co_names).encode() + b"\0")
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            _hash_code(h, const)
+        else:
+            h.update(repr(const).encode() + b"\0")
 
 
 class _Buffered:

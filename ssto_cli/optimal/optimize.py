@@ -127,13 +127,14 @@ def _point_compiler(directory: Path | None) -> Callable[[Any], Any] | None:
     """Machine code for the optimizer's per-point derivative functions, kept in ``directory``.
 
     One object per directory, so that the functions compiled (or loaded) once are reused by
-    every later solve of the process (:func:`ssto_cli.ocp.hessian.point_functions`).
+    every later solve of the process (:func:`ssto_cli.ocp.hessian.point_functions`, which
+    finds their libraries by a key before building them: ``NativeCompiler.load``).
     """
     if directory is None:
         return None
-    from ssto_cli.numerics.compiled import native
+    from ssto_cli.numerics.compiled import NativeCompiler
 
-    return partial(native, directory=directory)
+    return NativeCompiler(directory)
 
 
 def solver_options(case: Case, print_level: int = 0) -> ocp.SolverOptions:
