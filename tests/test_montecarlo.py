@@ -423,6 +423,34 @@ def test_margins_are_k_sigma_of_the_estimates_bias(quick):
         "heating", r, energy, m) == 1.0
 
 
+def test_held_limits_and_estimates_read_again_are_those_computed(quick):
+    from ssto_cli.guidance.airdata import AirData
+    from ssto_cli.guidance.law import Guidance
+    from ssto_cli.reduced.reduce import SlowManifold
+
+    case, model, slow = quick
+    g = dataclasses.replace(case.guidance, limit_margin=2.0, air_data_fusion=True)
+    c = dataclasses.replace(case, guidance=g)
+    law = Guidance(model, c, SlowManifold(slow, model), measurement_model=model)
+    limits = {n: c.constraints.by_name(n).limit for n in ("dynamic_pressure", "axial_load",
+                                                          "heating", "normal_load")}
+    assert {n: law.held_limit(n) for n in limits} == limits  # before any update
+    v, r, m = 1500.0, model.earth_radius + 25_000.0, 120_000.0
+    law.decide(0.0, (v, 0.01, r, m))
+    energy = float(model.specific_energy(v, r))
+    fresh = AirData(law.airdata.errors, law.airdata.measured, law.airdata.outputs,
+                    fusion=True, margin=2.0)
+    fractions = fresh.held_fractions(r, energy, m)
+    for name, f in zip(("dynamic_pressure", "axial_load", "heating"), fractions, strict=True):
+        assert f < 1.0
+        assert law.held_limit(name) == limits[name] * f
+    assert law.held_limit("normal_load") == limits["normal_load"]  # no margin on it
+    # an estimate asked again at the state (read from the memo) is the one computed there
+    for name in ("dynamic_pressure", "heating"):
+        assert law.airdata.value(name, r, energy, m) == fresh.value(name, r, energy, m)
+        assert law.value(name, r, energy, m, 0) == fresh.value(name, r, energy, m)
+
+
 def test_the_tracker_holds_the_measured_limit_below_it_by_the_margin(quick):
     case, model, slow = quick
     g = dataclasses.replace(case.guidance, limit_margin=2.0)

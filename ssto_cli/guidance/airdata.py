@@ -204,6 +204,9 @@ class AirData:
 
     def value(self, name: str, radius: float, energy: float, mass: float) -> float:
         """The estimate of q or Q at the navigation state."""
+        memo = self._memo  # :meth:`_estimates`' memo read here (asked several times an update)
+        if memo is not None and memo[0] == radius and memo[1] == energy and memo[2] == mass:
+            return memo[3][_INDEX[name]]
         return self._estimates(radius, energy, mass)[_INDEX[name]]
 
     def held_fraction(self, name: str, radius: float, energy: float, mass: float) -> float:

@@ -146,6 +146,9 @@ class Guidance:
     """With ``guidance.air_data_fusion`` or ``guidance.limit_margin``: the estimates and margins."""
     _held: dict[str, float] = field(init=False, default_factory=dict)
     _limit: dict[str, float] = field(init=False, default_factory=dict)
+    _hold: dict[str, float] = field(init=False, default_factory=dict)
+    """:meth:`held_limit` of every limit, made when the held values change (read several
+    times an update)."""
     _enabled: dict[str, bool] = field(init=False, default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -178,6 +181,7 @@ class Guidance:
         # the limits, looked up once (the supervisor reads them several times an update)
         cons = self.case.constraints
         self._limit = {name: cons.by_name(name).limit for name in CONSTRAINT_NAMES}
+        self._hold = dict(self._limit)
         self._enabled = {name: cons.by_name(name).enabled for name in CONSTRAINT_NAMES}
 
     @property
@@ -259,7 +263,7 @@ class Guidance:
         energy = self._energy(v, r)
         mode = self._mode if self._mode is not None else 0
         out = {}
-        enabled = self._enabled
+        enabled, hold = self._enabled, self._hold
         for name in names:
             if not enabled[name]:
                 continue
@@ -267,13 +271,12 @@ class Guidance:
             if name == "axial_load" and self._alpha_flown is not None:
                 source = self.measured if self.measured is not None else self.outputs
                 value = max(value, source.flown_axial_load(v, r, m, self._alpha_flown, mode))
-            out[name] = value / self.held_limit(name)
+            out[name] = value / hold[name]
         return out
 
     def held_limit(self, name: str) -> float:
         """The value the guidance holds limit ``name`` at (below it by the margin, if any)."""
-        held = self._held.get(name)
-        return held if held is not None else self._limit[name]
+        return self._hold[name]
 
     def _update_held(self, state: tuple[float, float, float, float]) -> None:
         if self.airdata is None:
@@ -287,9 +290,10 @@ class Guidance:
                                   else (v, self._alpha_flown, self._decided_mode))
         f_q, f_a, f_heat = self.airdata.held_fractions(r, energy, m)  # in _SEQUENCE's order
         limit = self._limit
-        self._held = {"dynamic_pressure": limit["dynamic_pressure"] * f_q,
-                      "axial_load": limit["axial_load"] * f_a,
-                      "heating": limit["heating"] * f_heat}
+        self._held = held = {"dynamic_pressure": limit["dynamic_pressure"] * f_q,
+                             "axial_load": limit["axial_load"] * f_a,
+                             "heating": limit["heating"] * f_heat}
+        self._hold = {**limit, **held}
 
     def _most_exceeded(self, state: tuple[float, float, float, float]) -> str | None:
         """A later limit of the sequence q, a, Q reached by more than the tracked one's.
@@ -386,7 +390,7 @@ class Guidance:
             if not self._enabled[name]:
                 continue
             y = self.value(name, r, energy, m, d.mode)
-            hold = (1.0 + LIMIT_THROTTLE_DEADBAND) * self.held_limit(name)
+            hold = (1.0 + LIMIT_THROTTLE_DEADBAND) * self._hold[name]
             if y <= hold:
                 continue
             rate = -(y - hold) / LIMIT_THROTTLE_TIME / y  # wanted y'/y
@@ -398,7 +402,7 @@ class Guidance:
         if c.enabled:
             source = self.measured if self.measured is not None else self.outputs
             a = source.flown_axial_load(v, r, m, alpha, d.mode, prev, d.eta_r)
-            a_max = self.held_limit("axial_load")
+            a_max = self._hold["axial_load"]
             if a > a_max or prev < d.eta_ab:  # over the limit, or coming back up
                 wanted = min(wanted, prev + (a_max - a) * m * self.model.g0 / t_max)
         step = LIMIT_THROTTLE_SLEW * self.case.guidance.update_period
@@ -436,7 +440,7 @@ class Guidance:
         name = decision.controller
         bias = self.axial_bias if name == "axial_load" else 0.0
         if self.law == "tracker" and name in _TRACKED:
-            return self.held_limit(name) - bias
+            return self._hold[name] - bias
         r_s = self.model.earth_radius + slow.altitude
         y_s = self.outputs.evaluate(name, r_s, energy, mass, decision.mode,
                                     decision.planned_eta_ab, decision.eta_r).value

@@ -236,14 +236,15 @@ class _MeasuredOutputs:
     def air_data(self, radius: float, energy: float, mass: float) -> tuple[float, float]:
         """(q, Q) as read: the flown vehicle's at the true state, times (1 + error)."""
         v = self.base.atmosphere(self.sensors.truth[2], self._true_energy())
-        error = self.sensors.error
-        return v[0] * (1.0 + error("dynamic_pressure")), v[3] * (1.0 + error("heating"))
+        error = self.sensors._errors.get  # CampaignSensors.error, without its call
+        return (v[0] * (1.0 + error("dynamic_pressure", 0.0)),
+                v[3] * (1.0 + error("heating", 0.0)))
 
     def flown_axial_load(self, speed: float, radius: float, mass: float, alpha: float,
                          mode: int, eta_ab: float = 1.0, eta_r: float = 0.0) -> float:
         v, _, r, m = self.sensors.truth
         a = self.base.flown_axial_load(v, r, m, alpha, mode, eta_ab, eta_r)
-        return a * (1.0 + self.sensors.error("axial_load"))
+        return a * (1.0 + self.sensors._errors.get("axial_load", 0.0))
 
 
 # --- one run --------------------------------------------------------------------------------

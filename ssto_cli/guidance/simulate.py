@@ -252,7 +252,10 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
         last = d
         c = guidance.command(state, d)
         guidance.flown(c.alpha)
-        record(t, y, d, c)
+        rows.append((t, *y, c.alpha, d.eta_ab, d.eta_r, d.mode,  # record(t, y, d, c) inline
+                     CONTROLLER_CODES[d.controller], c.alpha_wanted, c.saturated, c.lift,
+                     c.output, c.reference, c.slow.altitude, c.slow.flight_path_angle,
+                     c.slow.velocity))
         if c.saturated:
             sat_run += period
             sat_time += period
