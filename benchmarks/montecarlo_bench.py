@@ -1,7 +1,7 @@
 """Speed of `ssto montecarlo`: one dispersed flight, and a campaign serial, on 2 jobs, on Dask.
 
 Usage: python benchmarks/montecarlo_bench.py [--case configs/montecarlo/paper-tracker.yaml]
-       [--runs 16] [--repeat 3] [--flights 5] [--quiet]
+       [--runs 16] [--repeat 3] [--flights 5] [--flights-only] [--quiet]
 
 The slow trajectory is built once (reported apart). Then:
 
@@ -19,6 +19,10 @@ The slow trajectory is built once (reported apart). Then:
   thread takes the interpreter from the flights), so a serial campaign beside it is slower
   than in a process of its own (the last line measures by how much). The CPU time of this
   process is given beside each serial wall time.
+
+``--flights-only``: the dispersed flights alone (no solve_ivp flight, no campaigns), for
+comparing trees alternately on a loaded machine, where the campaigns take too long to repeat;
+run against an earlier tree with ``PYTHONPATH=OLD`` from OLD (its package, this script).
 
 The load average (``os.getloadavg``) is printed before and after: on a loaded machine the
 absolute times are longer and the ratios are the figures to compare. ``--quiet`` prints the
@@ -80,6 +84,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--flights", type=int, default=5)
     ap.add_argument("--steps", type=int, default=240)
+    ap.add_argument("--flights-only", action="store_true")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args()
     print(f"machine: {platform.machine()}, {os.cpu_count()} CPUs, python "
@@ -91,7 +96,8 @@ def main() -> None:
     slow = reduced_trajectory(case, model, order=case.guidance.manifold_order, steps=args.steps)
     print(f"slow trajectory: {time.perf_counter() - t0:.1f} s (once per campaign)")
     ctx = CampaignContext(case, model, slow, 0, f"bench-{loaded.sha256[:8]}")
-    step_ratio(case, model, slow, args.repeat, args.quiet)
+    if not args.flights_only:
+        step_ratio(case, model, slow, args.repeat, args.quiet)
     fly_run(ctx, 10_000)  # warm: compile the nominal guidance functions once
     walls, cpus = [], []
     for k in range(args.flights):
@@ -104,7 +110,11 @@ def main() -> None:
                   f"flight alone {record['figures']['flight_wall_time_s']:.2f} s)")
     print(f"one dispersed flight: median {statistics.median(walls):.2f} s "
           f"({min(walls):.2f}-{max(walls):.2f}) over {args.flights}, CPU time median "
-          f"{statistics.median(cpus):.2f} s")
+          f"{statistics.median(cpus):.2f} s" + (f" ({', '.join(f'{c:.3f}' for c in cpus)})"
+                                                 if args.flights_only else ""))
+    if args.flights_only:
+        print(f"after: {load()}")
+        return
 
     def campaign(**kw: object) -> tuple[float, float]:
         with tempfile.TemporaryDirectory() as out:
