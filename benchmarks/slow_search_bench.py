@@ -41,25 +41,31 @@ def _module(path: Path, name: str) -> object:
     return module
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
+def setup(doc: str | None, rounds: int) -> tuple:
+    """The command line (OLD, ``--rounds``), the two versions' ``slow`` modules, paper-qaQ's
+    case and model; the load average printed."""
+    ap = argparse.ArgumentParser(description=doc)
     ap.add_argument("old", type=Path, help="the other version's source tree")
-    ap.add_argument("--rounds", type=int, default=30)
+    ap.add_argument("--rounds", type=int, default=rounds)
     args = ap.parse_args()
     print(f"load average before: {_load()}", flush=True)
     sys.path.insert(0, str(ROOT))
-    import numpy as np
-
     from ssto_cli.io.cases import load_case
     from ssto_cli.model.atmosphere import standard_atmosphere
     from ssto_cli.model.dynamics import AscentModel
     from ssto_cli.reduced import slow
-    from ssto_cli.reduced.reduce import reduced_trajectory
 
     versions = {"old": _module(args.old.resolve() / "ssto_cli" / "reduced" / "slow.py",
                                "slow_old"), "this": slow}
     case = load_case(ROOT / "configs" / "paper-qaQ.yaml").case
-    model = AscentModel(case.vehicle, standard_atmosphere())
+    return args, versions, case, AscentModel(case.vehicle, standard_atmosphere())
+
+
+def main() -> None:
+    args, versions, case, model = setup(__doc__, 30)
+    import numpy as np
+
+    from ssto_cli.reduced.reduce import reduced_trajectory
     a = reduced_trajectory(case, model, order=0).arrays
     span = (0.5 * case.initial.altitude, case.target.atmosphere_edge)
     states = [(a["energy"][k], a["mass"][k])
