@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -194,3 +195,51 @@ def test_sigma_at_is_numpys_interp():
                          [0.0, 10e3, 30e3, 90e3, 9e4 + 1e-9, -np.inf, np.inf]])
     assert all(p.sigma_at(float(x)) == float(p.sigma(float(x))) for x in xs)
     assert AltitudeProfile((0.0,), (0.03,)).sigma_at(5.0) == 0.03
+
+
+def _tabled_function(n: int = 2000) -> tuple[ca.Function, np.ndarray]:
+    """An MX function with one constant table of ``n`` entries in its C source, of every kind
+    of value: NaN, infinities, zero, subnormals, the largest double, 17-digit values (not -0.0,
+    which CasADi's C source writes as ``0.``, literal or not)."""
+    rng = np.random.default_rng(7)
+    values = rng.standard_normal(n) * 10.0 ** rng.integers(-300, 300, n)
+    values[:8] = [np.nan, np.inf, -np.inf, 0.0, -5e-324, 2.2e-308, np.finfo(float).max, 0.1]
+    x = ca.MX.sym("x", n)
+    return ca.Function("tabled", [x], [x * ca.DM(values)]), values
+
+
+def test_a_large_table_goes_in_as_its_bytes_and_keeps_every_value(tmp_path, monkeypatch):
+    """The constant tables of the C source compiled from their bytes (not as literals):
+    the library's values are CasADi's virtual machine's bit for bit, NaN and infinity too."""
+    import shutil
+
+    from ssto_cli.numerics import compiled as module
+
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler")
+    fn, values = _tabled_function()
+    gen = ca.CodeGenerator("tabled.c", {"with_header": False})
+    gen.add(fn)
+    gen.generate(str(tmp_path) + "/")
+    source = (tmp_path / "tabled.c").read_text()
+    tabled = module._tables_as_bytes(source, tmp_path)
+    assert tabled is not None and "casadi_nan" in source
+    assert "casadi_c0[2000] =" in source and "casadi_c0[2000] =" not in tabled
+    assert ".incbin" in tabled
+    (data,) = tmp_path.glob("*.bin")
+    assert np.array_equal(np.fromfile(data).view(np.int64), values.view(np.int64))
+    # a table holding anything but numbers (or a float build) is left to the compiler
+    assert module._tables_as_bytes(source.replace("casadi_inf,", "2*casadi_inf,", 1),
+                                   tmp_path) is None
+    assert module._tables_as_bytes(source.replace("casadi_real double", "casadi_real float"),
+                                   tmp_path) is None
+    compilers = []
+    real_run = module.subprocess.run
+    monkeypatch.setattr(module.subprocess, "run",
+                        lambda cmd, **kw: (compilers.append(cmd), real_run(cmd, **kw))[1])
+    compiled = native(fn, tmp_path / "native")
+    assert compiled is not fn
+    assert [Path(cmd[-4]).name for cmd in compilers] == ["tabled_tables.c"]
+    x = np.random.default_rng(3).uniform(-2.0, 2.0, values.size)
+    vm = np.array(fn(x)).ravel()
+    assert np.array_equal(np.array(compiled(x)).ravel().view(np.int64), vm.view(np.int64))

@@ -17,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import os
 import platform
+import re
 import shutil
 import struct
 import subprocess
@@ -129,7 +130,15 @@ def _compiling(library: Path) -> Iterator[None]:
 
 
 def _compile(function: ca.Function, compiler: str, library: Path) -> None:
-    """CasADi's C source of ``function`` compiled into ``library``, renamed into place whole."""
+    """CasADi's C source of ``function`` compiled into ``library``, renamed into place whole.
+
+    The source's large constant tables (the splines' coefficients: 8.4 of the 8.6 MB of C of
+    each of the optimizer's engine-mode Hessians and of the slow control's Eq. (21), two thirds
+    of their 500,000 entries NaN) go into the library as their bytes (:func:`_tables_as_bytes`)
+    instead of as decimal literals for the compiler to parse: 1.6 s of compiler CPU against 8.5 s
+    for one of them, the same machine code and the same values bit for bit. Where that source
+    does not compile (an assembler without ``.incbin``), CasADi's own is compiled.
+    """
     name = function.name()
     with tempfile.TemporaryDirectory() as tmp:
         gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
@@ -139,11 +148,72 @@ def _compile(function: ca.Function, compiler: str, library: Path) -> None:
         fd, partial = tempfile.mkstemp(dir=library.parent, suffix=".so.partial")
         os.close(fd)
         try:
-            subprocess.run([compiler, *NATIVE_FLAGS, str(source), "-o", partial, "-lm"],
-                           check=True, capture_output=True, timeout=120)
+            sources = [source]
+            tabled = _tables_as_bytes(source.read_text(), Path(tmp))
+            if tabled is not None:
+                sources.insert(0, Path(tmp, f"{name}_tables.c"))
+                sources[0].write_text(tabled)
+            for i, src in enumerate(sources):
+                try:
+                    subprocess.run([compiler, *NATIVE_FLAGS, str(src), "-o", partial, "-lm"],
+                                   check=True, capture_output=True, timeout=120)
+                    break
+                except subprocess.CalledProcessError:
+                    if i == len(sources) - 1:
+                        raise
             os.replace(partial, library)
         finally:
             Path(partial).unlink(missing_ok=True)
+
+
+_TABLE = re.compile(r"static const casadi_real (casadi_c\d+)\[(\d+)\] = \s*\{([^}]*)\};")
+"""A constant table of CasADi's generated C: its name, its length and its values."""
+
+_TABLE_MIN = 512
+"""Tables of fewer entries stay literals."""
+
+
+def _tables_as_bytes(source: str, directory: Path) -> str | None:
+    """``source`` with its large constant tables read from files of their bytes, or None.
+
+    Each table of at least :data:`_TABLE_MIN` entries becomes a declaration of the same name
+    bound (by an assembler label, hidden from outside the library) to the bytes of its values,
+    written into ``directory`` and included by the assembler (``.incbin``). The values are
+    the literals read as Python reads them (correctly rounded, as the C compiler does; CasADi
+    writes 17 digits, so each literal is one double exactly) and CasADi's ``casadi_nan`` and
+    ``casadi_inf`` as NaN and infinity (C's ``NAN`` and ``INFINITY``). None when there is no
+    such table, when a table holds anything else, when ``casadi_real`` is not ``double``, or
+    when the directory's path cannot be written in an assembler string.
+    """
+    if "#define casadi_real double" not in source or "\\" in str(directory) \
+            or '"' in str(directory):
+        return None
+    changed = False
+
+    def as_bytes(m: re.Match[str]) -> str:
+        nonlocal changed
+        name, n, body = m.group(1), int(m.group(2)), m.group(3)
+        if n < _TABLE_MIN:
+            return m.group(0)
+        text = body.replace("casadi_nan", "nan").replace("casadi_inf", "inf").split(",")
+        values = np.array(text, dtype=np.float64)  # ValueError: not only numbers
+        if values.size != n:
+            raise ValueError(name)
+        data = directory / f"{name}.bin"
+        data.write_bytes(values.tobytes())
+        label = f"ssto_table_{name}"
+        changed = True
+        return (f'extern const casadi_real {name}[{n}] __asm__("{label}") '
+                f'__attribute__((visibility("hidden")));\n'
+                f'__asm__(".section .rodata\\n.balign 8\\n.globl {label}\\n.hidden {label}\\n'
+                f'.type {label}, @object\\n.size {label}, {8 * n}\\n{label}:\\n'
+                f'.incbin \\"{data}\\"\\n.previous\\n");')
+
+    try:
+        out = _TABLE.sub(as_bytes, source)
+    except ValueError:
+        return None
+    return out if changed else None
 
 
 class Compiled:
