@@ -344,3 +344,42 @@ def test_the_point_derivatives_are_found_by_their_key(tmp_path, monkeypatch):
     for a, b in zip(jac(y), vm_jac(y), strict=True):
         assert np.array_equal(np.asarray(a), np.asarray(b))
     assert np.array_equal(np.asarray(hes(y, w)), np.asarray(vm_hes(y, w)))
+
+
+def test_a_guidance_function_with_cse_is_found_without_eliminating_again(paper_model, tmp_path,
+                                                                          monkeypatch):
+    """A guidance function with ``cse`` is looked up by its expressions as built: a process
+    that finds its library does not eliminate the common subexpressions again (``casadi.cse``
+    not called), and gets the values of the function compiled the first time; changed
+    expressions are another library."""
+    from ssto_cli.guidance import functions
+
+    def build(scale):
+        def inner(model):
+            x = ca.SX.sym("x", 2)
+            shared = ca.sin(x[0]) * ca.exp(x[1])
+            return [x], [ca.vertcat(shared + scale * shared ** 2, shared * x[0])]
+        return inner
+
+    monkeypatch.setattr(functions, "_BUILT", {})
+    first = functions.ModelFunctions(paper_model, tmp_path).function("toy_cse", build(2.0),
+                                                                     cse=True)
+    assert "External" in str(first.function) and len(list(tmp_path.glob("toy_cse-*.so"))) == 1
+    point = (0.3, -0.2)
+    expected = first.call(*point)
+    virtual = functions.ModelFunctions(paper_model, None).function("toy_cse", build(2.0),
+                                                                   cse=True)
+    assert virtual.call(*point) == expected
+
+    def no_cse(expression):
+        raise AssertionError("eliminated again")
+
+    monkeypatch.setattr(ca, "cse", no_cse)
+    monkeypatch.setattr(functions, "_BUILT", {})
+    again = functions.ModelFunctions(paper_model, tmp_path).function("toy_cse", build(2.0),
+                                                                     cse=True)
+    assert "External" in str(again.function) and again.call(*point) == expected
+    monkeypatch.setattr(functions, "_BUILT", {})
+    with pytest.raises(AssertionError, match="eliminated again"):
+        functions.ModelFunctions(paper_model, tmp_path).function("toy_cse", build(3.0),
+                                                                 cse=True)

@@ -19,6 +19,7 @@ times longer than the same function in machine code (:func:`ssto_cli.numerics.co
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -27,7 +28,7 @@ import casadi as ca
 
 from ssto_cli.model.dispersion import flown_parameters
 from ssto_cli.model.dynamics import AscentModel
-from ssto_cli.numerics.compiled import Compiled, native
+from ssto_cli.numerics.compiled import Compiled, load_native, native
 from ssto_cli.numerics.spline import local_forms
 
 __all__ = ["ModelFunctions"]
@@ -89,9 +90,31 @@ class ModelFunctions:
                 inputs, outputs = build(self._expression_model())
             if self._p is not None:
                 inputs = [*inputs, self._p]
-            outs = [ca.cse(o) for o in outputs] if cse else list(outputs)
-            fn = native(ca.Function(name, list(inputs), outs), self.native_directory)
+            fn = _function(name, list(inputs), list(outputs), cse, self.native_directory)
             if len(_BUILT) >= _BUILT_MAX:
                 _BUILT.clear()
             hit = _BUILT[key] = (self._keep, fn)
         return Compiled(hit[1], None if self.parameters is None else self.parameters.values)
+
+
+def _function(name: str, inputs: list[ca.SX], outputs: list[ca.SX], cse: bool,
+              directory: Path | None) -> ca.Function:
+    """The function of ``outputs``, their common subexpressions eliminated if ``cse``, native.
+
+    Eliminating the common subexpressions (``casadi.cse``) costs several times what
+    serializing the function does (0.08-0.7 s a function of the guidance, 2.7 s for a
+    flight's functions, docs/benchmarks.md), and its result is fixed by the expressions it is
+    given: a function with ``cse`` is therefore looked up by the digest of the serialized form
+    of the function as built (:func:`ssto_cli.numerics.compiled.load_native`), and the
+    elimination done only when its library has to be compiled (or there is no directory to
+    compile into). The library is the same function's either way: the values do not change.
+    """
+    if not cse:
+        return native(ca.Function(name, inputs, outputs), directory)
+    built = ca.Function(name, inputs, outputs)
+    key = "cse:" + hashlib.sha256(built.serialize().encode()).hexdigest()
+    found = load_native(name, key, directory)
+    if found is not None:
+        return found
+    return native(ca.Function(name, inputs, [ca.cse(o) for o in outputs]), directory, key)
+
