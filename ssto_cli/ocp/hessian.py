@@ -83,20 +83,14 @@ def point_functions(fn: ca.Function, compiler: Compiler | None = None
         return hit[2], hit[3]
     load = getattr(compiler, "load", None)
     digest = derivatives_key(fn) if load is not None else None
-    found = None
+    jacobian = hessian = None
     if load is not None and digest is not None:
         jacobian, hessian = (load(f"{fn.name()}_{k}", digest) for k in ("pj", "ph"))
-        if jacobian is not None and hessian is not None:
-            found = jacobian, hessian
-    if found is None:
+    if jacobian is None or hessian is None:
         jacobian, hessian = _derivatives(fn)
         if compiler is not None:
-            if digest is not None:
-                jacobian, hessian = compiler(jacobian, key=digest), compiler(hessian, key=digest)
-            else:
-                jacobian, hessian = compiler(jacobian), compiler(hessian)
-    else:
-        jacobian, hessian = found
+            options = {} if digest is None else {"key": digest}
+            jacobian, hessian = compiler(jacobian, **options), compiler(hessian, **options)
     if len(_POINT_FUNCTIONS) >= _KEPT:  # a sweep's cases: the oldest phases' go first
         del _POINT_FUNCTIONS[next(iter(_POINT_FUNCTIONS))]
     _POINT_FUNCTIONS[key] = (fn, compiler, jacobian, hessian)
