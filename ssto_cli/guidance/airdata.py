@@ -168,6 +168,7 @@ class AirData:
         the state of the next estimates (the limit throttle's): computed in the same call."""
         self._errors = (self._q_var, self._heat_var, self._q_bias, self._heat_bias,
                         errors.speed, errors.altitude)
+        self._density_sigma = errors.density.sigma_at
 
     def _estimates(self, radius: float, energy: float, mass: float
                    ) -> tuple[float, float, float, float]:
@@ -184,7 +185,7 @@ class AirData:
             # the blends of the module's docstring and the model's q and Q at the state in one
             # compiled call (:func:`_fusion`), the model's q and Q kept for the fast law
             outputs = self.outputs
-            rho_sd = self.errors.density.sigma_at(radius - outputs.model.earth_radius)
+            rho_sd = self._density_sigma(radius - outputs.model.earth_radius)
             at = self.forces_at
             speed, alpha, mode = at if at is not None else (
                 math.sqrt(2.0 * (energy + outputs.model.mu / radius)), 0.0, 0)

@@ -73,6 +73,10 @@ __all__ = [
 OUTPUTS = ("altitude", "dynamic_pressure", "heating", "axial_load")
 """Names of the distinguished outputs (``axial_load`` is the level axial load of Eq. 32)."""
 
+_new = tuple.__new__
+"""``_new(OutputDerivatives, (y, h1, h2))`` is ``OutputDerivatives(y, h1, h2)`` without the
+Python-level ``__new__`` of ``typing.NamedTuple`` (see ``ssto_cli.guidance.law``)."""
+
 
 class SlowReference(NamedTuple):
     """The slow-manifold point a fast controller regulates to, at the current (E, m)."""
@@ -392,10 +396,10 @@ class OutputModels:
         """
         if name == "dynamic_pressure":
             v = self.atmosphere(radius, energy)
-            return OutputDerivatives(v[0], v[1], v[2])
+            return _new(OutputDerivatives, (v[0], v[1], v[2]))
         if name == "heating":
             v = self.atmosphere(radius, energy)
-            return OutputDerivatives(v[3], v[4], v[5])
+            return _new(OutputDerivatives, (v[3], v[4], v[5]))
         key = (radius, energy, mass, mode, eta_ab, eta_r)
         last = self._last.get(name)
         if last is not None and last[0] == key:
@@ -432,7 +436,7 @@ class OutputModels:
             return self.evaluate(name, radius, energy, mass)
         if name == "axial_load":
             v = self._axial_function(mode).call(radius, energy, mass, eta_ab, eta_r)
-            return OutputDerivatives(v[0], v[1], v[2])
+            return _new(OutputDerivatives, (v[0], v[1], v[2]))
         raise ValueError(f"unknown distinguished output {name!r}; expected one of {OUTPUTS}")
 
 

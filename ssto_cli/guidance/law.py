@@ -58,6 +58,12 @@ CONTROLLER_CODES = {name: k for k, name in enumerate(OUTPUTS)}
 _TRACKED = {"dynamic_pressure", "axial_load", "heating"}
 _SEQUENCE = ("dynamic_pressure", "axial_load", "heating")
 """The order in which the ascent meets the tracked limits as its energy grows."""
+_LATER = {name: _SEQUENCE[k + 1:] for k, name in enumerate(_SEQUENCE)}
+"""The limits of :data:`_SEQUENCE` after each one."""
+_new = tuple.__new__
+"""A named tuple made from its fields' tuple: ``_new(Decision, (...))`` is ``Decision(...)``
+without the Python-level ``__new__`` of ``typing.NamedTuple`` (a guidance update makes
+several: 7 % of a dispersed flight's time, sampled)."""
 LIMIT_THROTTLE_TIME = 5.0
 """Time constant (s) of the return to a limit under the limit throttle (q and Q)."""
 LIMIT_THROTTLE_DEADBAND = 0.005
@@ -183,6 +189,13 @@ class Guidance:
         self._limit = {name: cons.by_name(name).limit for name in CONSTRAINT_NAMES}
         self._hold = dict(self._limit)
         self._enabled = {name: cons.by_name(name).enabled for name in CONSTRAINT_NAMES}
+        # the guidance settings every update reads, looked up once (the same numbers)
+        self._law = g.law
+        self._tracker = g.law == "tracker"
+        self._limit_throttle_on = bool(g.limit_throttle)
+        self._throttle_step = LIMIT_THROTTLE_SLEW * g.update_period
+        self._axial_tau = g.axial_load_correction
+        self._output = g.output
 
     @property
     def law(self) -> str:
@@ -199,41 +212,42 @@ class Guidance:
             return self.measured.evaluate(name, radius, energy, mass).value
         return self.outputs.value(name, radius, energy, mass, mode, eta_ab, eta_r)
 
-    def _nearest_limit(self, state: tuple[float, float, float, float]) -> str | None:
+    def _nearest_limit(self, state: tuple[float, float, float, float],
+                       energy: float | None = None) -> str | None:
         """The enabled tracked limit the state is closest to (largest value / limit)."""
-        ratios = self._ratios(state)
+        ratios = self._ratios(state, _SEQUENCE, energy)
         return max(ratios, key=ratios.__getitem__) if ratios else None
 
-    def _wanted_controller(self, slow: SlowPoint,
-                           state: tuple[float, float, float, float]) -> str | None:
-        g = self.case.guidance
-        if self.law == "composite" and g.output != "active":
-            return g.output
+    def _wanted_controller(self, slow: SlowPoint, state: tuple[float, float, float, float],
+                           energy: float | None = None) -> str | None:
+        output = self._output
+        if self._law == "composite" and output != "active":
+            return output
         if slow.active in _TRACKED:
             return slow.active
-        if self.law == "composite":
+        if self._law == "composite":
             return "altitude"
         # tracker, between the slow solution's arcs: the limit the state is nearest to
-        return self._nearest_limit(state)
+        return self._nearest_limit(state, energy)
 
-    def _select(self, t: float, slow: SlowPoint, state: tuple[float, float, float, float]
-                ) -> str:
-        wanted = self._wanted_controller(slow, state)
+    def _select(self, t: float, slow: SlowPoint, state: tuple[float, float, float, float],
+                energy: float | None = None) -> str:
+        wanted = self._wanted_controller(slow, state, energy)
         if self._controller is None:  # first update: take it at once
             self._controller = wanted or "dynamic_pressure"
             return self._controller
-        if self.law == "tracker":
-            over = self._most_exceeded(state)
+        if self._law == "tracker":
+            over = self._most_exceeded(state, energy)
             if over is not None and over != self._controller:
                 # a limit the flight has gone over by more than the tracked one's is taken at
                 # once: the dwell is against blips, not against overshoots
                 self._controller, self._candidate = over, None
                 return over
-        if self.law == "tracker" and not self._forward(wanted):
+        if self._law == "tracker" and not self._forward(wanted):
             wanted = None  # the tracker climbs the limits in sequence and never goes back
-        if (wanted is not None and wanted != self._controller and self.law == "tracker"
+        if (wanted is not None and wanted != self._controller and self._law == "tracker"
                 and self.case.guidance.binding_switch and self._controller in _SEQUENCE):
-            ratios = self._ratios(state, (self._controller, wanted))
+            ratios = self._ratios(state, (self._controller, wanted), energy)
             if ratios.get(wanted, math.inf) < ratios.get(self._controller, -math.inf):
                 wanted = None  # the asked-for limit binds less than the tracked one: not yet
         if wanted is None or wanted == self._controller:
@@ -252,7 +266,8 @@ class Guidance:
         return _SEQUENCE.index(name) > _SEQUENCE.index(self._controller)
 
     def _ratios(self, state: tuple[float, float, float, float],
-                names: tuple[str, ...] = _SEQUENCE) -> dict[str, float]:
+                names: tuple[str, ...] = _SEQUENCE, energy: float | None = None
+                ) -> dict[str, float]:
         """Value / limit of the enabled tracked limits among ``names`` at the state.
 
         The level value of the output (measured q and Q with air data on); for the axial load
@@ -260,7 +275,8 @@ class Guidance:
         axial load lags it where the flight is not level).
         """
         v, _, r, m = state
-        energy = self._energy(v, r)
+        if energy is None:
+            energy = self._energy(v, r)
         mode = self._mode if self._mode is not None else 0
         out = {}
         enabled, hold = self._enabled, self._hold
@@ -278,38 +294,41 @@ class Guidance:
         """The value the guidance holds limit ``name`` at (below it by the margin, if any)."""
         return self._hold[name]
 
-    def _update_held(self, state: tuple[float, float, float, float]) -> None:
-        if self.airdata is None:
+    def _update_held(self, state: tuple[float, float, float, float],
+                     energy: float | None = None) -> None:
+        airdata = self.airdata
+        if airdata is None:
             return
         v, _, r, m = state
-        energy = self._energy(v, r)
+        if energy is None:
+            energy = self._energy(v, r)
         # the limit throttle's forces at this state in the estimates' call (at the last
         # update's engine mode: the one this update keeps but at a switch)
-        self.airdata.forces_at = (None if self._alpha_flown is None
-                                  or not self.case.guidance.limit_throttle
-                                  else (v, self._alpha_flown, self._decided_mode))
-        f_q, f_a, f_heat = self.airdata.held_fractions(r, energy, m)  # in _SEQUENCE's order
-        limit = self._limit
-        self._held = held = {"dynamic_pressure": limit["dynamic_pressure"] * f_q,
-                             "axial_load": limit["axial_load"] * f_a,
-                             "heating": limit["heating"] * f_heat}
-        self._hold = {**limit, **held}
+        airdata.forces_at = (None if self._alpha_flown is None or not self._limit_throttle_on
+                             else (v, self._alpha_flown, self._decided_mode))
+        f_q, f_a, f_heat = airdata.held_fractions(r, energy, m)  # in _SEQUENCE's order
+        limit, held, hold = self._limit, self._held, self._hold
+        # the tables updated in place (read by reference() and the supervisor's ratios)
+        hold["dynamic_pressure"] = held["dynamic_pressure"] = limit["dynamic_pressure"] * f_q
+        hold["axial_load"] = held["axial_load"] = limit["axial_load"] * f_a
+        hold["heating"] = held["heating"] = limit["heating"] * f_heat
 
-    def _most_exceeded(self, state: tuple[float, float, float, float]) -> str | None:
+    def _most_exceeded(self, state: tuple[float, float, float, float],
+                       energy: float | None = None) -> str | None:
         """A later limit of the sequence q, a, Q reached by more than the tracked one's.
 
         Only forward in the order the ascent meets the limits (as energy grows: q, then the
         axial load, then heating), so two limits both near 1 cannot chatter. Only the later
         limits are evaluated, and the tracked one only when one of them is reached.
         """
-        start = _SEQUENCE.index(self._controller) + 1 if self._controller in _SEQUENCE else 0
-        later = self._ratios(state, _SEQUENCE[start:])
+        later = self._ratios(state, _LATER.get(self._controller or "", _SEQUENCE), energy)
         if not later:
             return None
         name = max(later, key=later.__getitem__)
         if later[name] < 1.0:
             return None
-        current = (self._ratios(state, (self._controller,)).get(self._controller, -math.inf)
+        current = (self._ratios(state, (self._controller,), energy).get(self._controller,
+                                                                         -math.inf)
                    if self._controller in _SEQUENCE else -math.inf)
         return name if later[name] > current else None
 
@@ -345,21 +364,23 @@ class Guidance:
     def decide(self, t: float, state: tuple[float, float, float, float]) -> Decision:
         """The supervisor at an update: controller, engine mode and throttles."""
         v, _, r, m = state
-        self._update_held(state)
-        slow = self.slow_point(self._energy(v, r), m)
-        if self.law == "tracker":
+        energy = self._energy(v, r)
+        self._update_held(state, energy)
+        slow = self.slow_point(energy, m)
+        if self._tracker:
             mode = self._tracker_mode(v, r)
-            d = Decision(self._select(t, slow, state), mode, 1.0, 0.0)
+            d = _new(Decision, (self._select(t, slow, state, energy), mode, 1.0, 0.0, None))
         else:
-            d = Decision(self._select(t, slow, state), slow.mode, slow.eta_ab, slow.eta_r)
-        if self.case.guidance.limit_throttle:
-            d = self._limit_throttle(state, d)
-        self._update_axial_bias(state, d)
+            d = _new(Decision, (self._select(t, slow, state, energy), slow.mode,
+                                slow.eta_ab, slow.eta_r, None))
+        if self._limit_throttle_on:
+            d = self._limit_throttle(state, d, energy)
+        self._update_axial_bias(state, d, energy)
         self._decided_mode = d.mode
         return d
 
-    def _limit_throttle(self, state: tuple[float, float, float, float], d: Decision
-                        ) -> Decision:
+    def _limit_throttle(self, state: tuple[float, float, float, float], d: Decision,
+                        energy: float | None = None) -> Decision:
         """The air-breather throttled below the law's setting where a limit is exceeded.
 
         For each enabled limit of q, axial load and heating (measured with air data on) that
@@ -378,18 +399,21 @@ class Guidance:
             self._eta_flown = d.eta_ab
             return d
         v, gamma, r, m = state
-        energy = self._energy(v, r)
-        cons = self.case.constraints
+        if energy is None:
+            energy = self._energy(v, r)
         wanted = d.eta_ab
         alpha = self._alpha_flown
         lift, drag, t_max, beta = self.outputs.forces(v, r, alpha, d.mode)
         if t_max <= 0.0:
             return d
         g = self.model.mu / r**2
+        # the estimates read directly where the air data give them (as :meth:`value` does)
+        airdata = self.airdata if self.measured is not None else None
         for name, k in (("dynamic_pressure", 2.0), ("heating", 3.0)):
             if not self._enabled[name]:
                 continue
-            y = self.value(name, r, energy, m, d.mode)
+            y = (airdata.value(name, r, energy, m) if airdata is not None
+                 else self.value(name, r, energy, m, d.mode))
             hold = (1.0 + LIMIT_THROTTLE_DEADBAND) * self._hold[name]
             if y <= hold:
                 continue
@@ -398,31 +422,32 @@ class Guidance:
             v_dot = v / k * (rate + climb)
             thrust = (m * (v_dot + g * math.sin(gamma)) + drag) / math.cos(alpha)
             wanted = min(wanted, thrust / t_max)
-        c = cons.axial_load
-        if c.enabled:
+        if self._enabled["axial_load"]:
             source = self.measured if self.measured is not None else self.outputs
             a = source.flown_axial_load(v, r, m, alpha, d.mode, prev, d.eta_r)
             a_max = self._hold["axial_load"]
             if a > a_max or prev < d.eta_ab:  # over the limit, or coming back up
                 wanted = min(wanted, prev + (a_max - a) * m * self.model.g0 / t_max)
-        step = LIMIT_THROTTLE_SLEW * self.case.guidance.update_period
+        step = self._throttle_step
         eta = min(d.eta_ab, max(LIMIT_THROTTLE_MIN, prev - step, min(wanted, prev + step)))
         self._eta_flown = eta
         if eta >= d.eta_ab:
             return d
-        return Decision(d.controller, d.mode, eta, d.eta_r, eta_ab_plan=d.eta_ab)
+        return _new(Decision, (d.controller, d.mode, eta, d.eta_r, d.eta_ab))
 
     def flown(self, alpha: float) -> None:
         """Tell the law the angle of attack flown until the next update."""
         self._alpha_flown = alpha
 
-    def _update_axial_bias(self, state: tuple[float, float, float, float], d: Decision) -> None:
+    def _update_axial_bias(self, state: tuple[float, float, float, float], d: Decision,
+                           energy: float | None = None) -> None:
         """Low-pass the flown-minus-level axial load for the reference correction."""
-        tau = self.case.guidance.axial_load_correction
+        tau = self._axial_tau
         if tau <= 0.0 or d.controller != "axial_load" or self._alpha_flown is None:
             return
         v, _, r, m = state
-        energy = self._energy(v, r)
+        if energy is None:
+            energy = self._energy(v, r)
         # the flown load: measured (accelerometers) with air data on, else the model's
         source = self.measured if self.measured is not None else self.outputs
         flown = source.flown_axial_load(v, r, m, self._alpha_flown, d.mode, d.eta_ab, d.eta_r)
@@ -439,7 +464,7 @@ class Guidance:
         """y_ref of the decision's controller: the limit (tracker) or h(r_s) (composite)."""
         name = decision.controller
         bias = self.axial_bias if name == "axial_load" else 0.0
-        if self.law == "tracker" and name in _TRACKED:
+        if self._tracker and name in _TRACKED:
             return self._hold[name] - bias
         r_s = self.model.earth_radius + slow.altitude
         y_s = self.outputs.evaluate(name, r_s, energy, mass, decision.mode,
@@ -451,22 +476,25 @@ class Guidance:
     def command(self, state: tuple[float, float, float, float], decision: Decision) -> Command:
         """The composite lift (Eqs. 20, 27) and the angle of attack that gives it."""
         v, gamma, r, m = state
+        model = self.model
+        g0 = model.g0
         energy = self._energy(v, r)
         slow = self.slow_point(energy, m)
-        ref = SlowReference(self.model.earth_radius + slow.altitude, slow.flight_path_angle,
-                            slow.velocity, slow.lift)
+        ref = _new(SlowReference, (model.earth_radius + slow.altitude, slow.flight_path_angle,
+                                   slow.velocity, slow.lift))
         y_ref = self.reference(decision, slow, energy, m)
         measured = (self.value(decision.controller, r, energy, m, decision.mode)
                     if self.measured is not None and decision.controller in _MEASURED else None)
+        plan = decision.eta_ab_plan  # decision.planned_eta_ab, without its property
         lift, out = self.controllers[decision.controller].lift(
-            self.outputs, v, gamma, r, m, ref, y_ref, decision.mode, decision.planned_eta_ab,
-            decision.eta_r, measured=measured, energy=energy)
+            self.outputs, v, gamma, r, m, ref, y_ref, decision.mode,
+            decision.eta_ab if plan is None else plan, decision.eta_r, measured=measured,
+            energy=energy)
         wanted, _, _ = self.inverter(v, r, lift, decision.mode, decision.eta_ab, decision.eta_r)
         sat = 0
-        n_lim = self.case.constraints.normal_load
-        if n_lim.enabled and abs(lift) > n_lim.limit * m * self.model.g0:
+        if self._enabled["normal_load"] and abs(lift) > self._limit["normal_load"] * m * g0:
             # the normal-load limit bounds the lift command (|n| ~ |L| / (m g0) at small alpha)
-            flown = math.copysign(n_lim.limit * m * self.model.g0, lift)
+            flown = math.copysign(self._limit["normal_load"] * m * g0, lift)
             alpha, _, _ = self.inverter(v, r, flown, decision.mode, decision.eta_ab,
                                         decision.eta_r)
             sat = 1 if lift > 0 else -1
@@ -480,4 +508,4 @@ class Guidance:
         elif alpha > hi + 1e-9:
             sat = 1
         y = out.value if measured is None else measured
-        return Command(min(max(alpha, lo), hi), wanted, sat, lift, y, y_ref, slow)
+        return _new(Command, (min(max(alpha, lo), hi), wanted, sat, lift, y, y_ref, slow))

@@ -197,11 +197,16 @@ class CampaignSensors:
             self._k = k + 1 if k + 1 < _BLOCK else 0
             self._navigation()
         self._first = False
-        self.truth = (float(y[0]), float(y[1]), float(y[2]), float(y[3]))
+        # a flight's state is a tuple of floats already (a new one each update: the memo of
+        # _MeasuredOutputs keys on its identity)
+        self.truth = (y if type(y) is tuple and len(y) == 4
+                      else (float(y[0]), float(y[1]), float(y[2]), float(y[3])))
 
     def navigate(self, y: Sequence[float] | np.ndarray) -> tuple[float, float, float, float]:
         """The navigation state: the true one with the navigation errors."""
         dv, dg, dh = self._nav
+        if y is self.truth:  # the state :meth:`update` was told: floats already
+            return (y[0] + dv, y[1] + dg, y[2] + dh, y[3])
         return (float(y[0]) + dv, float(y[1]) + dg, float(y[2]) + dh, float(y[3]))
 
 
@@ -235,7 +240,10 @@ class _MeasuredOutputs:
 
     def air_data(self, radius: float, energy: float, mass: float) -> tuple[float, float]:
         """(q, Q) as read: the flown vehicle's at the true state, times (1 + error)."""
-        v = self.base.atmosphere(self.sensors.truth[2], self._true_energy())
+        truth = self.sensors.truth
+        memo = self._energy  # _true_energy, without its call
+        v = self.base.atmosphere(truth[2], memo[1] if memo is not None and memo[0] is truth
+                                 else self._true_energy())
         error = self.sensors._errors.get  # CampaignSensors.error, without its call
         return (v[0] * (1.0 + error("dynamic_pressure", 0.0)),
                 v[3] * (1.0 + error("heating", 0.0)))

@@ -231,6 +231,7 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
     mach_next: float | None = None  # the Mach number at y, when the step ahead computed it
     final_mach, dry = case.target.final_mach, case.vehicle.dry_mass
     r_low, r_high = model.earth_radius, model.earth_radius + case.target.atmosphere_edge
+    steps: dict[int, Compiled] = {}  # the compiled step of each engine mode
 
     def record(t_: float, y_: tuple[float, ...], d: Decision, c: Command) -> None:
         rows.append((t_, *y_, c.alpha, d.eta_ab, d.eta_r, d.mode, CONTROLLER_CODES[d.controller],
@@ -283,7 +284,10 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
             # the compiled Dormand-Prince step; solve_ivp only when it would reject the step
             # or an event falls inside the interval
             assert held is not None  # sample and hold: set above
-            out = dyn.step(d.mode).call(*y, *held, span)
+            step = steps.get(d.mode)
+            if step is None:
+                step = steps[d.mode] = dyn.step(d.mode)
+            out = step.call(*y, *held, span)
             y_new, mach_new = out[:4], out[5]
             # no event inside the interval (the events of _events, their directions):
             # Mach not up through the final one, mass not down to the dry mass, the radius

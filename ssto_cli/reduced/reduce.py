@@ -248,6 +248,11 @@ class SlowPoint(NamedTuple):
     """The limit active on the slow manifold there ("" for none)."""
 
 
+_new = tuple.__new__
+"""``_new(SlowPoint, (...))`` is ``SlowPoint(...)`` without the Python-level ``__new__`` of
+``typing.NamedTuple`` (a guidance update makes one)."""
+
+
 class SlowManifold:
     """The slow control for guidance, evaluated in microseconds.
 
@@ -314,5 +319,5 @@ class SlowManifold:
         v = math.sqrt(2.0 * (energy + mu / r))
         lift = mass * (mu / r**2 - v**2 / r)  # Eq. (10b), as AscentModel.level_flight_lift
         eta_ab, eta_r, mode, active = self._settings[k if x < width else k + 1]
-        return SlowPoint(h, ((g0 * x + g1) * x + g2) * x + g3, v, lift, eta_ab, eta_r, mode,
-                         active)
+        return _new(SlowPoint, (h, ((g0 * x + g1) * x + g2) * x + g3, v, lift, eta_ab, eta_r,
+                                mode, active))
