@@ -59,6 +59,10 @@ def test_range_with_units_steps_and_step():
     assert expand({"from": 20, "to": 40, "step": 10}) == [20, 30, 40]
     assert expand({"from": 0.5, "to": 1.0, "steps": 3}) == [0.5, 0.75, 1.0]
     assert expand({"from": 7, "to": 9, "steps": 1}) == [7]
+    # whole numbers only where every value is one: steps between whole numbers are kept
+    assert [type(v) for v in expand({"from": 20, "to": 40, "steps": 3})] == [int] * 3
+    assert expand({"from": 0, "to": 1, "steps": 3}) == [0.0, 0.5, 1.0]
+    assert expand({"from": 20, "to": 21, "steps": 4}) == [20.0, 20.3333333333, 20.6666666667, 21.0]
     with pytest.raises(ValidationError, match=r"(?s)\nto\n.*dimension"):
         expand({"from": "300 BTU/ft**2/s", "to": "3 m", "steps": 2})
     with pytest.raises(ValidationError, match=r"\nsteps\n"):

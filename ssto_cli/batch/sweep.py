@@ -294,7 +294,7 @@ class SweepRange(BaseModel):
         return self
 
     def values(self) -> list[Any]:
-        """The values, written in the unit of ``from`` (whole numbers if all ends are)."""
+        """The values, in the unit of ``from`` (whole numbers if the ends and all values are)."""
         lo, hi = _in_unit_of(self.start, self.start), _in_unit_of(self.start, self.to)
         step = _in_unit_of(self.start, self.step) if self.steps is None else (hi - lo) / max(
             self.steps - 1, 1)
@@ -303,7 +303,8 @@ class SweepRange(BaseModel):
                              f"{_MAX_CASES} values; got {short_repr(self.step)}")
         values = lo + step * np.arange(self.steps or int((hi - lo) / step * (1 + 1e-12)) + 1)
         unit = m.group(2) if (m := _NUMBER.match(str(self.start))) else ""  # "" if bare
-        whole = all(isinstance(v, int) for v in (self.start, self.to, self.step or self.steps))
+        whole = all(isinstance(v, int) for v in (self.start, self.to, self.step or 0)) and all(
+            v.is_integer() for v in values.tolist())
         return [f"{v:.12g} {unit}" if unit else round(v) if whole else float(f"{v:.12g}")
                 for v in values.tolist()]
 
