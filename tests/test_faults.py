@@ -94,6 +94,32 @@ def test_out_and_plot_are_checked_before_any_work(tmp_path, monkeypatch):
     assert not plot.exists()
 
 
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
+def test_a_directory_where_no_file_can_be_created_is_refused_before_any_work(
+        tmp_path, monkeypatch):
+    """/proc passes os.access for root, as a read-only mount does for anyone: a file is tried."""
+    import ssto_cli.guidance.simulate as simulate
+    from ssto_cli.io.outputs import check_output_directory, check_output_file
+
+    def no_flight(*args, **kwargs):
+        raise AssertionError("the flight ran before the output paths were checked")
+
+    monkeypatch.setattr(simulate, "guide", no_flight)
+    case = copy_case(tmp_path)
+    for option in (["--out", "/proc/x.h5"], ["--out", str(tmp_path / "r.h5"), "--plot",
+                                              "/proc/figures"]):
+        res = runner.invoke(app, ["guide", str(case), *option])
+        assert res.exit_code == 2, res.output
+        assert "/proc" in res.stderr and "cannot" in res.stderr, res.stderr
+    # where files can be created, the check leaves none behind
+    writable = tmp_path / "writable"
+    writable.mkdir()
+    check_output_file(writable / "r.h5")
+    check_output_directory(writable / "figures")
+    check_output_directory(writable)
+    assert list(writable.iterdir()) == []
+
+
 def test_plot_directory_that_cannot_be_written_is_refused(tmp_path):
     case = copy_case(tmp_path)
     locked = tmp_path / "locked"

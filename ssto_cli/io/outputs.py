@@ -18,6 +18,7 @@ import contextlib
 import os
 import socket
 import stat
+import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -51,6 +52,22 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
+def _cannot_create_in(directory: Path) -> str | None:
+    """Why no file can be created in ``directory`` (a read-only file system, say), or None.
+
+    ``os.access`` answers yes to a process that may write anywhere (root) and knows nothing of
+    read-only mounts or of ``/proc``: a hidden file is created and removed to be sure.
+    """
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".ssto-write-check-", dir=directory)
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(probe)
+    return None
+
+
 def _writable_directory(directory: Path, option: str, what: str) -> None:
     if not directory.is_dir():
         if directory.exists():
@@ -60,6 +77,9 @@ def _writable_directory(directory: Path, option: str, what: str) -> None:
                               f"{option} to name a file in an existing directory")
     if not os.access(directory, os.W_OK | os.X_OK):
         raise OutputPathError(f"{what}: the directory {directory} is not writable; expected "
+                              f"{option} in a directory you can write to")
+    if why := _cannot_create_in(directory):
+        raise OutputPathError(f"{what}: cannot create a file in {directory} ({why}); expected "
                               f"{option} in a directory you can write to")
 
 
@@ -111,6 +131,8 @@ def check_output_directory(directory: Path, option: str = "--plot") -> None:
                                   "expected a directory for the output")
         if not os.access(directory, os.W_OK | os.X_OK):
             raise OutputPathError(f"{option} {directory}: the directory is not writable")
+        if why := _cannot_create_in(directory):
+            raise OutputPathError(f"{option} {directory}: cannot create a file in it ({why})")
         return
     ancestor = directory.absolute().parent
     while not ancestor.exists():
@@ -121,6 +143,8 @@ def check_output_directory(directory: Path, option: str = "--plot") -> None:
     if not os.access(ancestor, os.W_OK | os.X_OK):
         raise OutputPathError(f"{option} {directory}: cannot be created ({ancestor} is not "
                               "writable)")
+    if why := _cannot_create_in(ancestor):
+        raise OutputPathError(f"{option} {directory}: cannot be created in {ancestor} ({why})")
 
 
 def run_inputs(case_path: Path, config: object) -> list[Path]:
