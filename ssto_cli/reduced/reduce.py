@@ -304,18 +304,26 @@ class SlowManifold:
         self._settings = [
             (float(self.eta_ab[j]), float(self.eta_r[j]), int(self.mode[j]),
              self._names.get(float(self.active[j]), "")) for j in range(len(self._knots))]
+        self._earth_radius, self._mu = model.earth_radius, model.mu
+        # the cell of the last call (k, E_k, E_k+1, their difference): a guidance update's
+        # energy is most often in the cell of the one before
+        self._cell = (0, math.inf, -math.inf, 0.0)
 
     def __call__(self, energy: float, mass: float) -> SlowPoint:
         """The slow control at (E, m)."""
-        e = self._knots
-        k = min(max(bisect.bisect_left(e, energy) - 1, 0), len(e) - 2)
-        width = e[k + 1] - e[k]
-        x = min(max(energy - e[k], 0.0), width)
+        k, e_k, e_next, width = self._cell
+        if not e_k < energy <= e_next:  # else bisect_left would find cell k again
+            e = self._knots
+            k = min(max(bisect.bisect_left(e, energy) - 1, 0), len(e) - 2)
+            e_k, e_next = e[k], e[k + 1]
+            width = e_next - e_k
+            self._cell = (k, e_k, e_next, width)
+        x = min(max(energy - e_k, 0.0), width)
         (a0, a1, a2, a3, m0, m1, m2, m3, g0, g1, g2, g3, s0, s1, s2, s3) = self._rows[k]
         h = (((a0 * x + a1) * x + a2) * x + a3) + (((s0 * x + s1) * x + s2) * x + s3) * (
             mass - (((m0 * x + m1) * x + m2) * x + m3))
-        r = self.model.earth_radius + h
-        mu = self.model.mu
+        r = self._earth_radius + h
+        mu = self._mu
         v = math.sqrt(2.0 * (energy + mu / r))
         lift = mass * (mu / r**2 - v**2 / r)  # Eq. (10b), as AscentModel.level_flight_lift
         eta_ab, eta_r, mode, active = self._settings[k if x < width else k + 1]
