@@ -383,3 +383,122 @@ def test_a_guidance_function_with_cse_is_found_without_eliminating_again(paper_m
     with pytest.raises(AssertionError, match="eliminated again"):
         functions.ModelFunctions(paper_model, tmp_path).function("toy_cse", build(3.0),
                                                                  cse=True)
+
+
+def _toy_builder(model):
+    """A guidance function of the model's own: its Mach number at a state (the test's)."""
+    x = ca.SX.sym("x", 4)
+    return [x], [model.flight_condition(x[0], x[2]).mach]
+
+
+def test_a_guidance_library_key_changes_with_each_input_it_is_built_from(paper_model,
+                                                                          tmp_path):
+    """The key a guidance function's library is found by changes with a model datum (an
+    engine deck's fitted coefficient, the heating constant), with a case field that enters
+    the model (its vehicle's), with the code (a source of the package, the builder, a value
+    the builder closes over) and with the function's options; a guidance gain, which is an
+    input of the law and enters no function, leaves it."""
+    import copy
+    import shutil
+
+    import yaml
+
+    from ssto_cli.guidance import functions
+    from ssto_cli.io.cases import load_case
+    from ssto_cli.model.atmosphere import standard_atmosphere
+
+    def key(model, build=_toy_builder, name="toy_mach", cse=False, derivatives=False):
+        return functions.library_key(name, build, cse, derivatives,
+                                     functions.model_digest(model))
+
+    base = key(paper_model)
+    assert base is not None and base == key(copy.deepcopy(paper_model))
+    # model data: a fitted deck coefficient, a constant of the model
+    deck = copy.deepcopy(paper_model)
+    deck.vehicle.engine._ct[0].coeffs.flat[7] *= 1.0 + 1e-12
+    hot = dataclasses.replace(paper_model, heating_constant=paper_model.heating_constant * 1.01)
+    # the case: a gain changed (no function reads it), the vehicle's rocket Isp changed
+    case = yaml.safe_load((Path(__file__).parents[1] / "configs/paper-tracker.yaml").read_text())
+    vehicle_file = Path(__file__).parents[1] / "configs/vehicles/winged-cone.yaml"
+    case["vehicle"] = {"file": str(vehicle_file)}
+
+    def model_of(data, name):
+        path = tmp_path / f"{name}.yaml"
+        path.write_text(yaml.safe_dump(data))
+        return AscentModel(load_case(path).case.vehicle, standard_atmosphere())
+
+    as_given = key(model_of(case, "case"))
+    gains = copy.deepcopy(case)
+    gains["guidance"]["heating"]["omega_n"] = "0.2 rad/s"
+    vehicle = yaml.safe_load(vehicle_file.read_text())
+    vehicle["rocket"]["specific_impulse"] = "451 s"
+    (tmp_path / "isp-451.yaml").write_text(yaml.safe_dump(vehicle))
+    other_vehicle = copy.deepcopy(case)
+    other_vehicle["vehicle"] = {"file": str(tmp_path / "isp-451.yaml")}
+    assert key(model_of(gains, "gains")) == as_given
+    # the code: a copy of the package's sources digests as the package; changed, it does not
+    same, changed = tmp_path / "same", tmp_path / "changed"
+    for root in (same, changed):
+        for sub in functions.SOURCES:
+            shutil.copytree(Path(functions.__file__).parents[1] / sub, root / sub,
+                            ignore=shutil.ignore_patterns("__pycache__"))
+    with open(changed / "guidance" / "fast.py", "a") as f:
+        f.write("\n# changed\n")
+    assert functions.code_digest(same) == functions.code_digest()
+    changed_code = functions.code_digest(changed)
+    assert changed_code != functions.code_digest()
+
+    def scaled(factor):
+        def build(model):
+            inputs, outputs = _toy_builder(model)
+            return inputs, [factor * outputs[0]]
+        return build
+
+    assert as_given == base  # paper.yaml flies the same vehicle file
+    keys = [base, key(deck), key(hot), key(model_of(other_vehicle, "vehicle")),
+            key(paper_model, build=scaled(2.0)), key(paper_model, build=scaled(3.0)),
+            key(paper_model, name="toy_mach_1"), key(paper_model, cse=True),
+            key(paper_model, derivatives=True)]
+    assert None not in keys and len(set(keys)) == len(keys)
+    original = functions.code_digest
+    try:
+        functions.code_digest = lambda root=None: changed_code
+        assert key(paper_model) not in keys
+    finally:
+        functions.code_digest = original
+    # a builder that closes over anything but numbers and strings is not keyed (built)
+    assert functions.library_key("toy", lambda m: _toy_builder(paper_model), False, False,
+                                 "x") is None
+
+
+def test_a_found_guidance_library_is_loaded_without_building_and_gives_the_same_values(
+        paper_model, tmp_path, monkeypatch):
+    """A later process finds the guidance's compiled Mach function by its key: neither the
+    expressions are built nor the function serialized, and its values are those of the
+    library compiled the first time and of CasADi's virtual machine, bit for bit."""
+    from ssto_cli.guidance import functions
+    from ssto_cli.guidance.simulate import CompiledDynamics
+
+    monkeypatch.setattr(functions, "_BUILT", {})
+    first = CompiledDynamics(paper_model, tmp_path).mach
+    if "External" not in str(first.function):
+        pytest.skip("no C compiler")
+    rng = np.random.default_rng(4)
+    states = np.column_stack([rng.uniform(800.0, 6000.0, 50), np.zeros(50),
+                              paper_model.earth_radius + rng.uniform(1e4, 6e4, 50),
+                              np.full(50, 1e5)])
+    expected = np.array([first.call(*s) for s in states])
+    virtual = CompiledDynamics(paper_model, None).mach
+    assert np.array_equal(np.array([virtual.call(*s) for s in states]).view(np.int64),
+                          expected.view(np.int64))
+
+    def not_again(*args, **kwargs):
+        raise AssertionError("built again")
+
+    monkeypatch.setattr(functions, "_BUILT", {})
+    monkeypatch.setattr(functions, "_function", not_again)
+    monkeypatch.setattr(ca.Function, "serialize", not_again)
+    again = CompiledDynamics(paper_model, tmp_path).mach
+    assert "External" in str(again.function)
+    assert np.array_equal(np.array([again.call(*s) for s in states]).view(np.int64),
+                          expected.view(np.int64))

@@ -376,6 +376,10 @@ _AIR_STACKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 the first use (beside the atmosphere, not in it: its pickled bytes key the caches)."""
 
 
+_DERIVED = ("_d_ln_density", "_d2_ln_density")
+""":class:`SmoothAtmosphere`'s cached derivative splines (left out of its pickled form)."""
+
+
 @dataclass(frozen=True, eq=False)
 class SmoothAtmosphere:
     """A twice continuously differentiable atmosphere: cubic B-splines fitted to :func:`us76`.
@@ -452,6 +456,11 @@ class SmoothAtmosphere:
     def z_max(self) -> float:
         """Top of the model's range, m."""
         return self.ln_density_spline.x_max
+
+    def __getstate__(self) -> dict[str, Any]:
+        # the derivative splines (cached properties) are derived again on demand: the pickled
+        # bytes, which key the caches, do not depend on what was evaluated before
+        return {k: v for k, v in self.__dict__.items() if k not in _DERIVED}
 
     @functools.cached_property
     def _d_ln_density(self) -> BSpline1D:

@@ -276,7 +276,7 @@ SOURCE_SUFFIXES: Final[tuple[str, ...]] = (".py", ".csv", ".yaml", ".json", ".np
 
 
 @lru_cache(maxsize=8)
-def package_digest(packages: tuple[str, ...] | None = None) -> str:
+def package_digest(packages: tuple[str, ...] | None = None, root: Path | None = None) -> str:
     """Hex SHA-256 of the package's code: the sources and data files of ``ssto_cli``.
 
     Parameters
@@ -285,8 +285,11 @@ def package_digest(packages: tuple[str, ...] | None = None) -> str:
         Subpackages to hash (``("model", "reduced")``); None for the whole package. Files are
         hashed with their paths relative to the package, in sorted order, so the digest does
         not depend on where the package is installed.
+    root
+        The package's directory (default: this ``ssto_cli``; another copy of it, to see what
+        a changed source does to a digest).
     """
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[1] if root is None else root
     tops = [root] if packages is None else [root / p for p in packages]
     h = hashlib.sha256()
     for top in tops:
