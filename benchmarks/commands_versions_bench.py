@@ -21,7 +21,8 @@ the result file):
 * ``reduce1-off``: ``--order 1`` with the disk cache off (``SSTO_CACHE_DIR=off``: the slow
   control in CasADi's virtual machine, nothing compiled);
 * ``guide``: ``ssto guide configs/paper-tracker.yaml``, the slow trajectory computed in the
-  run (its cache entries removed before each run; the compiled slow control kept);
+  run (its cache entries removed before each run; the compiled slow control and the
+  guidance's compiled functions kept, each tree's compiled by an untimed run first);
 * ``guide-off``: the same with the disk cache off;
 * ``guide-cached``: the same with a warm cache (this tree only; the earlier tree has none).
 
@@ -121,6 +122,9 @@ def main() -> None:
             run(NEW, "guide-cached", Path(tmp) / "fill.h5", cache)
         if set(NATIVE_ONLY) & set(args.only):  # compile the slow control once, untimed
             run(NEW, "reduce0", Path(tmp) / "fill0.h5", cache)
+        if "guide" in args.only:  # each tree's guidance functions compiled once, untimed
+            for tree_name, tree in trees.items():
+                run(tree, "guide", Path(tmp) / f"fill-{tree_name}.h5", cache)
         if "optimize-warm" in args.only:  # the converged result to start from, untimed
             _ssto(NEW, [*COMMANDS["optimize"], "--out", str(Path(tmp) / "converged.h5"), "-q"],
                   {"SSTO_CACHE_DIR": str(cache.with_name(cache.name + "-native"))})
