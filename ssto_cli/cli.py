@@ -14,6 +14,7 @@ Commands that run something reuse three helpers: :func:`load_case_or_exit`,
 from __future__ import annotations
 
 import json
+import os
 import re
 import sys
 import traceback
@@ -483,6 +484,19 @@ def _finish_run(result: Result, out: Path | None, loaded: LoadedCase, plot_dir: 
     write_result_and_exit(result, out, case_name=loaded.name, quiet=quiet)
 
 
+def _start_jobs() -> int:
+    """``ssto optimize``'s default ``--jobs``: 2 where there are 2 cores, but 1 in a sweep.
+
+    A case process of ``ssto sweep`` (started with :data:`ssto_cli.runtime.PARENT_ENV`) shares
+    the machine with the sweep's other cases, which take its cores already.
+    """
+    from ssto_cli.runtime import PARENT_ENV
+
+    if os.environ.get(PARENT_ENV):
+        return 1
+    return 2 if (os.cpu_count() or 1) >= 2 else 1
+
+
 @app.command(short_help="Full-order minimum-fuel ascent by direct collocation.")
 def optimize(
     case: Annotated[Path, typer.Argument(metavar="CASE.yaml", show_default=False,
@@ -498,6 +512,12 @@ def optimize(
         help="Start from the trajectory of this optimize result (a solved neighbour case) "
              "instead of the automatic starts; on its final mesh if it is a result of this "
              "same case.")] = None,
+    jobs: Annotated[int | None, typer.Option(
+        "--jobs", "-j", min=1, max=2, metavar="N", show_default="2 on a machine of 2 cores or "
+        "more, 1 in a case process of ssto sweep",
+        help="Processes the automatic starts on the first mesh are solved on (1 or 2): with 2, "
+             "half of them in a forked copy of this process. The same optimum either way.")
+    ] = None,
 ) -> None:
     """Solve the full-order minimum-fuel ascent (paper Eqs. 1-7) by direct collocation.
 
@@ -569,7 +589,8 @@ def optimize(
          f"{c.numerics.mesh_nodes} nodes, tolerance {c.numerics.tolerance:g}", quiet=quiet)
     result = optimize_result(c, record=CaseRecord.from_loaded(loaded), guesses=guesses,
                              meshes=meshes, warm_start=str(warm_start or ""),
-                             warm_point=warm_point, progress=progress)
+                             warm_point=warm_point, progress=progress,
+                             jobs=jobs if jobs is not None else _start_jobs())
     _finish_run(result, out, loaded, plot_dir, c.name,
                 f"Full-order optimum: {c.name}", quiet)
 

@@ -1,6 +1,7 @@
 """`ssto optimize` end to end on small cases, and the ascent problem's own checks."""
 
 import dataclasses
+import os
 import re
 from pathlib import Path
 
@@ -23,7 +24,9 @@ runner = CliRunner()
 def quick_result(tmp_path_factory):
     out = tmp_path_factory.mktemp("opt") / "quick.h5"
     plots = out.parent / "plots"
-    res = runner.invoke(app, ["optimize", str(QUICK), "--out", str(out), "--plot", str(plots)])
+    # two jobs: half the starts solved in a forked child (the Python run below uses one)
+    res = runner.invoke(app, ["optimize", str(QUICK), "--out", str(out), "--plot", str(plots),
+                              "--jobs", "2"])
     return res, out, plots
 
 
@@ -195,6 +198,8 @@ def test_paper_cases_show_the_papers_constraint_sequence(name, sequence):
 
 
 def test_optimize_from_python_writes_the_file_the_cli_writes(quick_result, tmp_path):
+    """The same file to the last bit, though the CLI solved half the starts in a forked child
+    (``--jobs 2``) and this run solves all of them in one process."""
     from test_drivers import assert_same_file
 
     from ssto_cli.io.results import CaseRecord, write_result
@@ -238,3 +243,54 @@ def test_full_and_reduced_order_agree_on_the_quick_case(quick_result, tmp_path):
         gap = (np.interp(v, a["speed"][:cut], a["altitude"][:cut])
                - np.interp(v, b["speed"], b["altitude"]))
         assert abs(gap) < 100.0, (v, gap)
+
+
+def test_a_forked_call_returns_its_value_or_what_went_wrong():
+    from ssto_cli.optimal.forked import fork_call
+
+    def fails():
+        raise ValueError("no")
+
+    child = fork_call(lambda: (os.getpid(), np.arange(3.0)))
+    ok, (pid, values) = child.result()
+    assert ok and pid != os.getpid() and values.tolist() == [0.0, 1.0, 2.0]
+    ok, what = fork_call(fails).result()
+    assert not ok and "ValueError('no')" in what
+    ok, what = fork_call(lambda: os._exit(3)).result()  # died without a value
+    assert not ok and "without a value" in what
+
+
+def _pid_solve(fail_in_child: bool = False, parent: int = 0):
+    """A stand-in for a start's solve: a Solution that says which process made it."""
+    from ssto_cli import ocp
+
+    def solve_start(guess):
+        if fail_in_child and os.getpid() != parent:
+            raise RuntimeError("the child fails")
+        return ocp.Solution(phases=[guess], success=True, status="Solve_Succeeded",
+                            message=str(os.getpid()), objective=float(guess), iterations=1,
+                            wall_time=0.0, meshes=[np.zeros(2)], z=np.full(3, float(guess)))
+
+    return solve_start
+
+
+@pytest.mark.parametrize("fail_in_child", [False, True])
+def test_the_starts_on_two_jobs_are_those_of_one_in_their_order(fail_in_child):
+    from ssto_cli.optimal.optimize import _solve_starts
+
+    plan = [("a", lambda: 1), ("b", lambda: None), ("c", lambda: 3), ("d", lambda: 4)]
+    seen: list[tuple[int, int, str]] = []
+    one = _solve_starts(plan, _pid_solve(), 1, lambda k, n, st: seen.append((k, n, st[0])))
+    assert seen == [(1, 3, "a"), (2, 3, "c"), (3, 3, "d")]
+    seen.clear()
+    two = _solve_starts(plan, _pid_solve(fail_in_child, os.getpid()), 2,
+                        lambda k, n, st: seen.append((k, n, st[0])))
+    assert seen == [(1, 3, "a"), (2, 3, "c"), (3, 3, "d")]
+    assert [(lab, g, t.objective, t.z.tolist()) for lab, g, t in two] == \
+        [(lab, g, t.objective, t.z.tolist()) for lab, g, t in one]
+    here = str(os.getpid())
+    # the second half of the plan in the child, returned without its phases; when the
+    # child fails, solved here again
+    where = [t.message == here for _, _, t in two]
+    assert where == ([True, True, True] if fail_in_child else [True, False, False])
+    assert [len(t.phases) for _, _, t in two] == ([1, 1, 1] if fail_in_child else [1, 0, 0])

@@ -26,7 +26,7 @@ from ssto_cli.ocp.problem import (
     Problem,
     Variable,
 )
-from ssto_cli.ocp.refine import refine_mesh, solve, uniform_mesh
+from ssto_cli.ocp.refine import prepare, refine_mesh, solve, uniform_mesh
 from ssto_cli.ocp.solution import PhaseSolution, Solution, Violation
 from ssto_cli.ocp.spikes import ControlSpike, control_spikes
 from ssto_cli.ocp.transcription import (
@@ -64,6 +64,7 @@ __all__ = [
     "mesh_errors",
     "refine_mesh",
     "request_stop",
+    "prepare",
     "solve",
     "solve_nlp",
     "stop_requested",

@@ -561,6 +561,59 @@ def transcribe(
     return TranscribedProblem(problem, transcription, meshes, map_threads)
 
 
+def _ipopt_options(options: SolverOptions, warm: bool) -> dict[str, Any]:
+    """IPOPT's options of a solve, a warm-started one's (multipliers given) when ``warm``."""
+    ipopt = options.ipopt()
+    if warm:
+        ipopt.update(
+            warm_start_init_point="yes",
+            warm_start_bound_push=1e-9,
+            warm_start_mult_bound_push=1e-9,
+            warm_start_slack_bound_push=1e-9,
+            mu_init=1e-6,
+        )
+        ipopt.update(options.warm_extra)
+    return ipopt
+
+
+def _solver(tp: TranscribedProblem, options: SolverOptions, ipopt: dict[str, Any]
+            ) -> tuple[tuple[Any, ...], bool]:
+    """``tp``'s IPOPT solver for these options, kept on ``tp``; and whether it was built now."""
+    key = repr((sorted(options.casadi().items()), sorted(ipopt.items()), options.hessian,
+                options.point_compiler))
+    built = tp.solvers.get(key)
+    if built is not None:
+        return built, False
+    stop = _StopCallback(int(tp.nlp["x"].numel()), int(tp.nlp["g"].numel()))
+    casadi_opts = {**options.casadi(), "ipopt": ipopt, "iteration_callback": stop}
+    hess = None
+    if options.hessian == "assembled":
+        from ssto_cli.ocp.hessian import assembled_hessian, assembled_jacobian
+
+        hess = assembled_hessian(tp, options.point_compiler)
+        if hess is not None:
+            casadi_opts["hess_lag"] = hess
+            jac = assembled_jacobian(tp, options.point_compiler)
+            casadi_opts["jac_g"] = jac
+            hess = (hess, jac)
+    # the callbacks are kept referenced with the solver, for its lifetime
+    built = (ca.nlpsol("ocp", "ipopt", tp.nlp, casadi_opts), stop, hess)
+    tp.solvers[key] = built
+    return built, True
+
+
+def build_solver(tp: TranscribedProblem, options: SolverOptions) -> float:
+    """Build ``tp``'s IPOPT solver for a solve from a point alone (no multipliers) now.
+
+    :func:`solve_nlp` with the same options then uses it, as it uses the one it built for
+    an earlier solve of ``tp``; so does a forked copy of this process. Returns the seconds
+    spent (0 when it was built already).
+    """
+    start = _time.perf_counter()
+    _, fresh = _solver(tp, options, _ipopt_options(options, False))
+    return _time.perf_counter() - start if fresh else 0.0
+
+
 def solve_nlp(
     tp: TranscribedProblem,
     z0: np.ndarray,
@@ -579,43 +632,15 @@ def solve_nlp(
         When :func:`request_stop` was called before or during the solve (IPOPT then stops at
         its next iteration).
     """
-    ipopt = options.ipopt()
+    ipopt = _ipopt_options(options, lam_g0 is not None and lam_x0 is not None)
     kwargs: dict[str, Any] = {}
     if lam_g0 is not None and lam_x0 is not None:
-        ipopt.update(
-            warm_start_init_point="yes",
-            warm_start_bound_push=1e-9,
-            warm_start_mult_bound_push=1e-9,
-            warm_start_slack_bound_push=1e-9,
-            mu_init=1e-6,
-        )
-        ipopt.update(options.warm_extra)
         kwargs.update(lam_g0=lam_g0, lam_x0=lam_x0)
     if _STOP.is_set():
         raise SolveInterrupted("stop requested before the IPOPT solve")
     start = _time.perf_counter()
-    key = repr((sorted(options.casadi().items()), sorted(ipopt.items()), options.hessian,
-                options.point_compiler))
-    built = tp.solvers.get(key)
-    if built is None:
-        stop = _StopCallback(int(tp.nlp["x"].numel()), int(tp.nlp["g"].numel()))
-        casadi_opts = {**options.casadi(), "ipopt": ipopt, "iteration_callback": stop}
-        hess = None
-        if options.hessian == "assembled":
-            from ssto_cli.ocp.hessian import assembled_hessian, assembled_jacobian
-
-            hess = assembled_hessian(tp, options.point_compiler)
-            if hess is not None:
-                casadi_opts["hess_lag"] = hess
-                jac = assembled_jacobian(tp, options.point_compiler)
-                casadi_opts["jac_g"] = jac
-                hess = (hess, jac)
-        # the callbacks are kept referenced with the solver, for its lifetime
-        built = (ca.nlpsol("ocp", "ipopt", tp.nlp, casadi_opts), stop, hess)
-        tp.solvers[key] = built
-        build = tp.build_time + _time.perf_counter() - start
-    else:
-        build = _time.perf_counter() - start  # the same NLP and options: built already
+    built, fresh = _solver(tp, options, ipopt)
+    build = (tp.build_time if fresh else 0.0) + _time.perf_counter() - start
     solver = built[0]
     start = _time.perf_counter()
     res = solver(x0=z0, lbx=tp.lbz, ubx=tp.ubz, lbg=tp.lbg, ubg=tp.ubg, **kwargs)

@@ -12,6 +12,7 @@ from ssto_cli.ocp.nlp import (
     PhaseGuess,
     SolverOptions,
     TranscribedProblem,
+    build_solver,
     solve_nlp,
     transcribe,
 )
@@ -21,7 +22,7 @@ from ssto_cli.ocp.spikes import SPIKE_THRESHOLD, control_spikes, spike_segments,
 from ssto_cli.ocp.transcription import TRANSCRIPTIONS, Transcription
 from ssto_cli.ocp.verify import mesh_errors, segment_path_violations
 
-__all__ = ["uniform_mesh", "refine_mesh", "solve"]
+__all__ = ["prepare", "uniform_mesh", "refine_mesh", "solve"]
 
 
 CARRY_BELOW = 10.0
@@ -399,6 +400,28 @@ def _transcription(
     tp = transcribe(problem, tr, meshes, threads)
     _LAST[:] = [(problem, type(tr), [np.array(x) for x in meshes], threads, tp)]
     return tp
+
+
+def prepare(
+    problem: Problem,
+    *,
+    transcription: str | Transcription = "hermite-simpson",
+    meshes: Sequence[np.ndarray],
+    options: SolverOptions | None = None,
+) -> float:
+    """Transcribe ``problem`` on ``meshes`` and build its IPOPT solver, ahead of :func:`solve`.
+
+    A :func:`solve` on the same meshes without refinement and without a warm start
+    (a multi-start's solves) then finds both built, as it finds those of the solve before
+    it; so does a forked copy of this process, which is why one would prepare. Returns the
+    seconds of the transcription and of the build (0 for what was built already).
+    """
+    tr = TRANSCRIPTIONS[transcription]() if isinstance(transcription, str) else transcription
+    options = options or SolverOptions()
+    before = _LAST[0][4] if _LAST else None
+    tp = _transcription(problem, tr, [np.asarray(m, float) for m in meshes], options.map_threads)
+    transcribed = tp.build_time if tp is not before else 0.0
+    return transcribed + build_solver(tp, options)
 
 
 def _fits(warm: Solution, tp: TranscribedProblem) -> bool:

@@ -211,26 +211,116 @@ REDUCED_START_STEPS = 120
 """Energy steps of the first-order slow trajectory used as one of the optimizer's starts."""
 
 
-def _starting_guesses(case: Case, model: AscentModel, ap: ascent.AscentProblem):
+def _starting_guesses(case: Case, model: AscentModel, ap: ascent.AscentProblem
+                      ) -> list[tuple[str, Callable[[], list[ocp.PhaseGuess] | None]]]:
     """The optimizer's starts: three terminal-climb guesses, then the slow trajectory.
 
-    The slow trajectory (first order, ``REDUCED_START_STEPS`` energy steps, plus a straight
-    climb) is the best start on two of the paper's three cases; on the third a terminal-climb
-    guess is. It is skipped if the march does not reach the final Mach number.
+    Each a label and a function making its guess when called (None: no guess). The slow
+    trajectory (first order, ``REDUCED_START_STEPS`` energy steps, plus a straight climb)
+    is the best start on two of the paper's three cases; on the third a terminal-climb
+    guess is. It gives no guess if the march does not reach the final Mach number. The
+    three climbs share one q-boundary march, made by the first of them to be called.
     """
-    march = ascent.q_boundary_march(ap)
-    for climb, rocket in ascent.TERMINAL_GUESSES:
-        label = f"climb {climb:g} deg" + (", rocket" if rocket else "")
-        yield label, ascent.guess_with_climb(ap, *march, climb_deg=climb, rocket=rocket)
-    from ssto_cli.reduced.reduce import reduced_trajectory
+    marched: list[ascent.March] = []
 
-    rt = reduced_trajectory(case, model, order=1, steps=REDUCED_START_STEPS)
-    if rt.success:
+    def climb(climb_deg: float, rocket: bool) -> list[ocp.PhaseGuess]:
+        if not marched:
+            marched.append(ascent.q_boundary_march(ap))
+        t, v, gam, h, m, alpha, mode = marched[0]
+        return ascent.guess_with_climb(ap, t, v, gam, h, m, alpha, mode, climb_deg=climb_deg,
+                                       rocket=rocket)
+
+    def slow() -> list[ocp.PhaseGuess] | None:
+        from ssto_cli.reduced.reduce import reduced_trajectory
+
+        rt = reduced_trajectory(case, model, order=1, steps=REDUCED_START_STEPS)
+        if not rt.success:
+            return None
         a = rt.arrays
-        yield "slow trajectory", ascent.guess_with_climb(
+        return ascent.guess_with_climb(
             ap, a["time"], a["speed"], a["flight_path_angle"], a["altitude"], a["mass"],
             a["alpha"], a["mode"],
         )
+
+    plan: list[tuple[str, Callable[[], list[ocp.PhaseGuess] | None]]] = [
+        (f"climb {c:g} deg" + (", rocket" if r else ""), partial(climb, c, r))
+        for c, r in ascent.TERMINAL_GUESSES
+    ]
+    plan.append(("slow trajectory", slow))
+    return plan
+
+
+Start = tuple[str, list[ocp.PhaseGuess], ocp.Solution]
+"""A start solved: its label, its guess and its solve on the first mesh."""
+
+
+def _solve_starts(plan: list[tuple[str, Callable[[], list[ocp.PhaseGuess] | None]]],
+                  solve_start: Callable[[list[ocp.PhaseGuess]], ocp.Solution],
+                  jobs: int = 1,
+                  report: Callable[[int, int, Start], None] | None = None,
+                  prepare: Callable[[], None] | None = None) -> list[Start]:
+    """The starts of ``plan`` solved, in its order (those without a guess left out).
+
+    One process (``jobs`` 1) makes every guess, then solves them one by one, calling
+    ``report(k, n, start)`` as the k-th of n ends. With ``jobs`` 2 the second half of the plan is
+    made and solved in a forked child (:mod:`ssto_cli.optimal.forked`) while this process
+    makes and solves the first half (its guesses made and ``prepare`` called before the
+    fork, so that the child shares their march and the NLP's solver that ``prepare``
+    builds); ``report`` is called for each start when all have ended. The
+    child's solves come back without their phase trajectories (:func:`_portable`), which
+    the refinement does not read: it starts from the NLP point and multipliers on the same
+    mesh. Should the child fail, this process solves its starts too. The same solves as one
+    process makes, bit for bit.
+    """
+
+    def made(items: list) -> list[tuple[str, list[ocp.PhaseGuess]]]:
+        return [(label, g) for label, make in items if (g := make()) is not None]
+
+    def solved(items: list[tuple[str, list[ocp.PhaseGuess]]], count: int = 0) -> list[Start]:
+        out: list[Start] = []
+        for label, guess in items:
+            out.append((label, guess, solve_start(guess)))
+            if count and report is not None:
+                report(len(out), count, out[-1])
+        return out
+
+    if jobs < 2 or len(plan) < 2:
+        guesses = made(plan)
+        return solved(guesses, len(guesses))
+    from ssto_cli.optimal.forked import fork_call
+
+    half = (len(plan) + 1) // 2
+    mine = made(plan[:half])
+    if prepare is not None:
+        prepare()
+    child = fork_call(lambda: [(lab, g, _portable(t)) for lab, g, t in solved(made(plan[half:]))])
+    try:
+        out = solved(mine)
+        if child is None:
+            out += solved(made(plan[half:]))
+        else:
+            ok, theirs = child.result()
+            out += theirs if ok else solved(made(plan[half:]))
+    finally:
+        if child is not None:
+            child.cancel()
+    if report is not None:
+        for k, st in enumerate(out, 1):
+            report(k, len(out), st)
+    return out
+
+
+def _start_record(st: Start) -> dict[str, Any]:
+    """A start as the outcome's ``starts`` and the progress report give it."""
+    label, _, trial = st
+    return {"start": label, "objective": trial.objective,
+            "ipopt_success": float(trial.status == "Solve_Succeeded"),
+            "iterations": float(trial.iterations)}
+
+
+def _portable(sol: ocp.Solution) -> ocp.Solution:
+    """``sol`` without what does not pickle or cross processes: its phases and spikes."""
+    return dataclasses.replace(sol, phases=[], control_spikes=[])
 
 
 def initial_meshes(case: Case, n_phases: int) -> list[np.ndarray]:
@@ -353,6 +443,7 @@ def run_optimize(
     warm: ocp.Solution | None = None,
     progress: Callable[[dict[str, float]], None] | None = None,
     print_level: int = 0,
+    jobs: int = 1,
 ) -> OptimizeOutcome:
     """Solve the minimum-fuel ascent of ``case`` and verify it.
 
@@ -372,6 +463,10 @@ def run_optimize(
         Called after each mesh pass.
     print_level
         IPOPT's print level.
+    jobs
+        Processes the automatic starts are solved on: 1 (this one) or 2 (half of them in a
+        forked child, :func:`_solve_starts`); the same starts and optimum either way. With
+        2 the starts are reported to ``progress`` when all have ended.
 
     Returns
     -------
@@ -407,23 +502,23 @@ def run_optimize(
         # refine the best
         best = None
         best_guess: list[ocp.PhaseGuess] | None = None
-        candidates = list(_starting_guesses(case, model, ap))
-        for label, guess in candidates:
-            trial = solve(guess, meshes=meshes, max_refinements=0)
+        def reported(k: int, n: int, st: Start) -> None:
+            if progress is not None:  # "start k of n"
+                progress({**_start_record(st), "index": float(k), "count": float(n),
+                          "wall_time": st[2].wall_time})
+
+        def prepare() -> None:  # the first mesh's NLP and solver, shared by the starts
+            nonlocal build_time
+            build_time += ocp.prepare(ap.problem, transcription=case.numerics.transcription,
+                                      meshes=meshes, options=options)
+
+        for st in _solve_starts(_starting_guesses(case, model, ap),
+                                partial(solve, meshes=meshes, max_refinements=0), jobs,
+                                reported, prepare):
+            _, guess, trial = st
             build_time += trial.build_time
             solve_time += trial.solve_time
-            starts.append(
-                {
-                    "start": label,
-                    "objective": trial.objective,
-                    "ipopt_success": float(trial.status == "Solve_Succeeded"),
-                    "iterations": float(trial.iterations),
-                }
-            )
-            if progress is not None:  # each start as it ends: "start k of n"
-                progress({**starts[-1], "index": float(len(starts)),
-                          "count": float(len(candidates)),
-                          "wall_time": trial.wall_time})
+            starts.append(_start_record(st))
             if trial.status == "Solve_Succeeded" and (
                 best is None or trial.objective < best.objective
             ):

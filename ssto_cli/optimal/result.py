@@ -42,6 +42,7 @@ def optimize_result(
     warm_start: str = "",
     warm_point: dict[str, np.ndarray] | None = None,
     progress: Callable[[dict[str, float]], None] | None = None,
+    jobs: int = 1,
 ) -> Result:
     """Solve the minimum-fuel ascent of ``case``; its result as ``ssto optimize`` writes it.
 
@@ -64,6 +65,8 @@ def optimize_result(
         (:func:`ssto_cli.optimal.optimize.warm_start_point`): IPOPT starts from them.
     progress
         Called after each mesh pass (:func:`ssto_cli.optimal.optimize.run_optimize`).
+    jobs
+        Processes the automatic starts are solved on (1 or 2; the same optimum either way).
 
     Returns
     -------
@@ -81,7 +84,7 @@ def optimize_result(
                                 z=warm_point["z"], lam_g=warm_point["lam_g"],
                                 lam_x=warm_point["lam_x"])
         outcome = run_optimize(case, guesses=guesses, meshes=meshes, warm=warm,
-                               progress=progress)
+                               progress=progress, jobs=jobs)
     except InfeasibleCase as exc:
         return Result("optimize", False, str(exc), {}, {}, record, clock.provenance(),
                       status="Infeasible_Initial_State")
