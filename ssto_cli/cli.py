@@ -516,7 +516,9 @@ def optimize(
         "--jobs", "-j", min=1, max=2, metavar="N", show_default="2 on a machine of 2 cores or "
         "more, 1 in a case process of ssto sweep",
         help="Processes the automatic starts on the first mesh are solved on (1 or 2): with 2, "
-             "half of them in a forked copy of this process. The same optimum either way.")
+             "the first start here, refined while a forked copy of this process solves the "
+             "others (the refinement dropped should one of them be better). The same optimum "
+             "either way.")
     ] = None,
 ) -> None:
     """Solve the full-order minimum-fuel ascent (paper Eqs. 1-7) by direct collocation.

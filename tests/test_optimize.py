@@ -280,11 +280,12 @@ def test_the_starts_on_two_jobs_are_those_of_one_in_their_order(fail_in_child):
 
     plan = [("a", lambda: 1), ("b", lambda: None), ("c", lambda: 3), ("d", lambda: 4)]
     seen: list[tuple[int, int, str]] = []
-    one = _solve_starts(plan, _pid_solve(), 1, lambda k, n, st: seen.append((k, n, st[0])))
+    one, _ = _solve_starts(plan, _pid_solve(), 1, lambda k, n, st: seen.append((k, n, st[0])))
     assert seen == [(1, 3, "a"), (2, 3, "c"), (3, 3, "d")]
     seen.clear()
-    two = _solve_starts(plan, _pid_solve(fail_in_child, os.getpid()), 2,
-                        lambda k, n, st: seen.append((k, n, st[0])))
+    two, refined = _solve_starts(plan, _pid_solve(fail_in_child, os.getpid()), 2,
+                                 lambda k, n, st: seen.append((k, n, st[0])))
+    assert refined is None
     assert seen == [(1, 3, "a"), (2, 3, "c"), (3, 3, "d")]
     assert [(lab, g, t.objective, t.z.tolist()) for lab, g, t in two] == \
         [(lab, g, t.objective, t.z.tolist()) for lab, g, t in one]
@@ -294,3 +295,35 @@ def test_the_starts_on_two_jobs_are_those_of_one_in_their_order(fail_in_child):
     where = [t.message == here for _, _, t in two]
     assert where == ([True, True, True] if fail_in_child else [True, False, False])
     assert [len(t.phases) for _, _, t in two] == ([1, 1, 1] if fail_in_child else [1, 0, 0])
+
+
+@pytest.mark.parametrize("first_is_best", [True, False])
+def test_the_first_start_refined_while_the_child_solves_the_others(first_is_best):
+    """With a refinement to speculate on, this process solves the first start alone and
+    refines it until the child's starts are in; kept when the first stays the best (the
+    least objective), dropped (None) when a child's start beats it."""
+    import time
+
+    from ssto_cli.optimal.optimize import _solve_starts
+
+    plan = [("a", lambda: 2), ("b", lambda: 3), ("c", lambda: 1 if not first_is_best else 4)]
+    checks: list[bool] = []
+    seen: list[tuple[int, int, str]] = []
+
+    def speculate(st, check):
+        for _ in range(500):  # mesh passes, each asking whether the child's starts are in
+            checks.append(check())
+            if checks[-1]:
+                break
+            time.sleep(0.01)
+        return f"refined {st[0]}"
+
+    starts, refined = _solve_starts(plan, _pid_solve(), 2,
+                                    lambda k, n, st: seen.append((k, n, st[0])),
+                                    speculate=speculate)
+    assert [st[0] for st in starts] == ["a", "b", "c"]
+    assert seen == [(1, 3, "a"), (2, 3, "b"), (3, 3, "c")]
+    here = str(os.getpid())
+    assert [t.message == here for _, _, t in starts] == [True, False, False]
+    assert refined == ("refined a" if first_is_best else None)
+    assert checks[-1] is True if first_is_best else not any(checks)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import os
 import pickle
+import select
 import signal
 import sys
 from collections.abc import Callable
@@ -32,6 +33,12 @@ class ForkedCall:
     def __init__(self, pid: int, fd: int) -> None:
         self.pid = pid
         self._fd: int | None = fd
+
+    def ready(self) -> bool:
+        """Whether :meth:`result` would not wait for the child's work (written, or ended)."""
+        if self._fd is None:
+            return True
+        return bool(select.select([self._fd], [], [], 0.0)[0])
 
     def result(self) -> tuple[bool, Any]:
         """Wait for the child; (True, value), or (False, what went wrong in it)."""

@@ -254,23 +254,46 @@ Start = tuple[str, list[ocp.PhaseGuess], ocp.Solution]
 """A start solved: its label, its guess and its solve on the first mesh."""
 
 
+class _Superseded(Exception):
+    """A start solved in the child beats the one whose refinement has begun."""
+
+
+def _best(starts: list[Start]) -> Start | None:
+    """The start to refine: the first of least objective among those IPOPT solved."""
+    best = None
+    for st in starts:
+        ok = st[2].status == "Solve_Succeeded"
+        if ok and (best is None or st[2].objective < best[2].objective):
+            best = st
+    return best
+
+
 def _solve_starts(plan: list[tuple[str, Callable[[], list[ocp.PhaseGuess] | None]]],
                   solve_start: Callable[[list[ocp.PhaseGuess]], ocp.Solution],
                   jobs: int = 1,
                   report: Callable[[int, int, Start], None] | None = None,
-                  prepare: Callable[[], None] | None = None) -> list[Start]:
+                  prepare: Callable[[], None] | None = None,
+                  speculate: Callable[[Start, Callable[[], bool]], ocp.Solution] | None = None,
+                  ) -> tuple[list[Start], ocp.Solution | None]:
     """The starts of ``plan`` solved, in its order (those without a guess left out).
 
     One process (``jobs`` 1) makes every guess, then solves them one by one, calling
-    ``report(k, n, start)`` as the k-th of n ends. With ``jobs`` 2 the second half of the plan is
-    made and solved in a forked child (:mod:`ssto_cli.optimal.forked`) while this process
-    makes and solves the first half (its guesses made and ``prepare`` called before the
-    fork, so that the child shares their march and the NLP's solver that ``prepare``
-    builds); ``report`` is called for each start when all have ended. The
+    ``report(k, n, start)`` as the k-th of n ends. With ``jobs`` 2 the plan is split: this
+    process makes the guesses of its part and calls ``prepare`` (so that the child shares
+    their march and the NLP's solver that ``prepare`` builds), then forks a child
+    (:mod:`ssto_cli.optimal.forked`) that makes and solves the rest while this process
+    solves its own; ``report`` is called for each start once the child's are in. The
     child's solves come back without their phase trajectories (:func:`_portable`), which
     the refinement does not read: it starts from the NLP point and multipliers on the same
-    mesh. Should the child fail, this process solves its starts too. The same solves as one
-    process makes, bit for bit.
+    mesh. Should the child fail, this process solves its starts too.
+
+    With ``speculate`` (and 2 jobs) this process takes the first start alone and, once it
+    is solved, refines it while the child solves the others: ``speculate(start, check)``,
+    whose ``check()``, called between mesh passes, says whether the child's starts are in
+    (True) and raises :class:`_Superseded` when one of them is the better start. The
+    refinement is then the second value, or None when it was superseded (or the first
+    start failed): the caller refines :func:`_best` of the starts itself. Either way the
+    starts and the refinement are those one process makes, bit for bit.
     """
 
     def made(items: list) -> list[tuple[str, list[ocp.PhaseGuess]]]:
@@ -286,28 +309,55 @@ def _solve_starts(plan: list[tuple[str, Callable[[], list[ocp.PhaseGuess] | None
 
     if jobs < 2 or len(plan) < 2:
         guesses = made(plan)
-        return solved(guesses, len(guesses))
+        return solved(guesses, len(guesses)), None
     from ssto_cli.optimal.forked import fork_call
 
-    half = (len(plan) + 1) // 2
-    mine = made(plan[:half])
+    split = 1 if speculate is not None else (len(plan) + 1) // 2
+    mine = made(plan[:split])
     if prepare is not None:
         prepare()
-    child = fork_call(lambda: [(lab, g, _portable(t)) for lab, g, t in solved(made(plan[half:]))])
+    child = fork_call(lambda: [(lab, g, _portable(t)) for lab, g, t in solved(made(plan[split:]))])
+    everything: list[Start] = []
+    collected: list[bool] = []
+
+    def collect(wait: bool) -> bool:
+        """The child's starts appended to this process's, once it has them (or ``wait``)."""
+        if collected:
+            return True
+        if child is not None and not wait and not child.ready():
+            return False
+        ok, theirs = child.result() if child is not None else (False, [])
+        rest: list[Start] = list(theirs) if ok else solved(made(plan[split:]))
+        everything.extend(out + rest)
+        collected.append(True)
+        if report is not None:
+            for k, st in enumerate(everything, 1):
+                report(k, len(everything), st)
+        return True
+
+    refined = None
     try:
         out = solved(mine)
-        if child is None:
-            out += solved(made(plan[half:]))
-        else:
-            ok, theirs = child.result()
-            out += theirs if ok else solved(made(plan[half:]))
+        if speculate is not None and out and _best(out) is out[0]:
+
+            def check() -> bool:
+                if not collect(False):
+                    return False
+                if _best(everything) is not out[0]:
+                    raise _Superseded
+                return True
+
+            try:
+                refined = speculate(out[0], check)
+            except _Superseded:
+                refined = None
+        collect(True)
     finally:
         if child is not None:
             child.cancel()
-    if report is not None:
-        for k, st in enumerate(out, 1):
-            report(k, len(out), st)
-    return out
+    if refined is not None and _best(everything) is not out[0]:  # refined before the child ended
+        refined = None
+    return everything, refined
 
 
 def _start_record(st: Start) -> dict[str, Any]:
@@ -464,9 +514,11 @@ def run_optimize(
     print_level
         IPOPT's print level.
     jobs
-        Processes the automatic starts are solved on: 1 (this one) or 2 (half of them in a
-        forked child, :func:`_solve_starts`); the same starts and optimum either way. With
-        2 the starts are reported to ``progress`` when all have ended.
+        Processes the automatic starts are solved on: 1 (this one) or 2 (the first start in
+        this one and refined at once, the others in a forked child, :func:`_solve_starts`;
+        the refinement is dropped for that of the best start should a child's be better).
+        The same starts, refinement and optimum either way. With 2 the starts are reported
+        to ``progress`` when all have ended, the passes after them.
 
     Returns
     -------
@@ -497,11 +549,15 @@ def run_optimize(
     starts: list[dict[str, float]] = []
     build_time = solve_time = 0.0
     failed_default: ocp.Solution | None = None
+    refined: ocp.Solution | None = None
+    refine_options = dataclasses.replace(
+        options, extra={**options.extra, **REFINEMENT_IPOPT}, warm_extra=REFINEMENT_WARM_IPOPT)
     if warm is None and guesses is None:
         # several starts on the first mesh (terminal-climb guesses, the slow trajectory);
         # refine the best
         best = None
         best_guess: list[ocp.PhaseGuess] | None = None
+
         def reported(k: int, n: int, st: Start) -> None:
             if progress is not None:  # "start k of n"
                 progress({**_start_record(st), "index": float(k), "count": float(n),
@@ -512,9 +568,29 @@ def run_optimize(
             build_time += ocp.prepare(ap.problem, transcription=case.numerics.transcription,
                                       meshes=meshes, options=options)
 
-        for st in _solve_starts(_starting_guesses(case, model, ap),
-                                partial(solve, meshes=meshes, max_refinements=0), jobs,
-                                reported, prepare):
+        held: list[dict[str, float]] = []  # the passes of a refinement begun before the verdict
+
+        def speculate(st: Start, check: Callable[[], bool]) -> ocp.Solution:
+            def passes(h: dict[str, float]) -> None:
+                if not check():
+                    held.append(h)
+                elif progress is not None:
+                    for h_ in [*held, h]:
+                        progress(h_)
+                    held.clear()
+
+            held.clear()
+            return solve(st[1], options=refine_options, meshes=meshes,
+                         max_refinements=case.numerics.max_refinements, warm=st[2],
+                         progress=passes)
+
+        solved, refined = _solve_starts(
+            _starting_guesses(case, model, ap), partial(solve, meshes=meshes, max_refinements=0),
+            jobs, reported, prepare, speculate if jobs >= 2 else None)
+        if refined is not None and progress is not None:
+            for h_ in held:
+                progress(h_)
+        for st in solved:
             _, guess, trial = st
             build_time += trial.build_time
             solve_time += trial.solve_time
@@ -529,7 +605,11 @@ def run_optimize(
         # the refinement starts from the best start's point on the same mesh; its guess
         # stands in only should that point not fit (the default guess is not marched again)
         guesses = best_guess
-    if warm is None and failed_default is not None:
+    if refined is not None:  # the first start's, refined while the others were solved
+        sol = refined
+        build_time += sol.build_time
+        solve_time += sol.solve_time
+    elif warm is None and failed_default is not None:
         # every start failed: the default guess's solve, on the same mesh with the same
         # options, is the first start's; it is not run twice
         sol = failed_default
@@ -538,8 +618,7 @@ def run_optimize(
     else:
         sol = solve(
             guesses if guesses is not None else ascent.initial_guess(ap),
-            options=dataclasses.replace(options, extra={**options.extra, **REFINEMENT_IPOPT},
-                                        warm_extra=REFINEMENT_WARM_IPOPT),
+            options=refine_options,
             meshes=meshes,
             max_refinements=case.numerics.max_refinements,
             warm=warm,
