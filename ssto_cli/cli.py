@@ -485,16 +485,25 @@ def _finish_run(result: Result, out: Path | None, loaded: LoadedCase, plot_dir: 
 
 
 def _start_jobs() -> int:
-    """``ssto optimize``'s default ``--jobs``: 2 where there are 2 cores, but 1 in a sweep.
+    """``ssto optimize``'s default ``--jobs``: 2 where a second core is free, else 1.
 
-    A case process of ``ssto sweep`` (started with :data:`ssto_cli.runtime.PARENT_ENV`) shares
-    the machine with the sweep's other cases, which take its cores already.
+    Free: 2 cores or more and a load average over the last minute below the cores. A forked
+    solve gains only on a core that nothing else wants: on this project's machine of 2
+    cores, at load average 1.8 two jobs took 0.74 of one job's time, at 2-3 and more the
+    same or longer (docs/benchmarks.md). A case process of ``ssto sweep``
+    (started with :data:`ssto_cli.runtime.PARENT_ENV`) takes 1: the sweep's other cases take
+    the cores. The same optimum either way.
     """
     from ssto_cli.runtime import PARENT_ENV
 
-    if os.environ.get(PARENT_ENV):
+    cores = os.cpu_count() or 1
+    if os.environ.get(PARENT_ENV) or cores < 2:
         return 1
-    return 2 if (os.cpu_count() or 1) >= 2 else 1
+    try:
+        load = os.getloadavg()[0]
+    except OSError:  # no load average on this system: the cores alone decide
+        return 2
+    return 2 if load < cores else 1
 
 
 @app.command(short_help="Full-order minimum-fuel ascent by direct collocation.")
@@ -513,8 +522,8 @@ def optimize(
              "instead of the automatic starts; on its final mesh if it is a result of this "
              "same case.")] = None,
     jobs: Annotated[int | None, typer.Option(
-        "--jobs", "-j", min=1, max=2, metavar="N", show_default="2 on a machine of 2 cores or "
-        "more, 1 in a case process of ssto sweep",
+        "--jobs", "-j", min=1, max=2, metavar="N", show_default="2 where a second core is "
+        "free (load average below the cores), else 1; 1 in a case process of ssto sweep",
         help="Processes the automatic starts on the first mesh are solved on (1 or 2): with 2, "
              "the first start here, refined while a forked copy of this process solves the "
              "others (the refinement dropped should one of them be better). The same optimum "

@@ -327,3 +327,21 @@ def test_the_first_start_refined_while_the_child_solves_the_others(first_is_best
     assert [t.message == here for _, _, t in starts] == [True, False, False]
     assert refined == ("refined a" if first_is_best else None)
     assert checks[-1] is True if first_is_best else not any(checks)
+
+
+@pytest.mark.parametrize(("cores", "load", "sweep", "jobs"), [
+    (2, 0.3, False, 2), (2, 1.8, False, 2), (2, 2.0, False, 1), (2, 4.5, False, 1),
+    (1, 0.0, False, 1), (8, 5.0, False, 2), (2, 0.3, True, 1),
+])
+def test_optimize_takes_a_second_job_only_where_a_core_is_free(monkeypatch, cores, load,
+                                                                 sweep, jobs):
+    from ssto_cli import cli
+    from ssto_cli.runtime import PARENT_ENV
+
+    monkeypatch.setattr(os, "cpu_count", lambda: cores)
+    monkeypatch.setattr(os, "getloadavg", lambda: (load, load, load))
+    if sweep:
+        monkeypatch.setenv(PARENT_ENV, "1")
+    else:
+        monkeypatch.delenv(PARENT_ENV, raising=False)
+    assert cli._start_jobs() == jobs
