@@ -34,6 +34,7 @@ __all__ = [
     "interrupt_message",
     "mark_reported",
     "pause_collection",
+    "raise_if_interrupted",
     "received",
     "resume_collection",
 ]
@@ -69,6 +70,18 @@ def _handle(signum: int, frame: object) -> None:
 def received() -> int | None:
     """The signal that interrupted this process, or None."""
     return _state["signal"]
+
+
+def raise_if_interrupted() -> None:
+    """Raise :class:`Interrupted` again if a signal came and its exception was lost.
+
+    Python cannot raise the handler's exception where it arrives inside a weakref callback
+    or a ``__del__`` (it prints "Exception ignored in ..." and goes on): a command that waits
+    on workers calls this after each wait (at most a second apart), so that a lost interrupt
+    still stops it.
+    """
+    if _state["signal"] is not None:
+        raise Interrupted(_state["signal"])
 
 
 def mark_reported() -> None:

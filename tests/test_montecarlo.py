@@ -6,6 +6,7 @@ import csv
 import dataclasses
 import json
 import math
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -179,6 +180,25 @@ def test_an_interrupted_campaign_resumes_without_redoing_finished_runs(quick, tm
     records = bm.run_campaign(ctx, 6, tmp_path)
     assert flown == [1, 3, 4, 5]
     assert [r["run"] for r in records] == list(range(6))
+
+
+def test_an_interrupt_whose_exception_was_lost_stops_the_campaign(quick, tmp_path, monkeypatch):
+    """A signal handled where Python drops its exception (a weakref callback) stops it too."""
+    from ssto_cli import runtime
+
+    ctx = _ctx(quick, seed=3)
+    real = mc.fly_run
+
+    def losing(c, k):  # the second run's flight receives the signal, its exception is lost
+        if k == 1:
+            monkeypatch.setitem(runtime._state, "signal", signal.SIGINT)
+        return real(c, k)
+
+    monkeypatch.setattr(mc, "fly_run", losing)
+    with pytest.raises(runtime.Interrupted):
+        bm.run_campaign(ctx, 5, tmp_path)
+    assert sorted(p.name for p in (tmp_path / "runs").glob("*.json")) == [
+        "run-000000.json", "run-000001.json"]
 
 
 # --- the command ----------------------------------------------------------------------------

@@ -318,6 +318,28 @@ tie:
     assert report3.rows[2].start == "cold (after a failed warm start)"
 
 
+def test_an_interrupt_whose_exception_was_lost_still_stops_the_sweep(tmp_path, monkeypatch):
+    """A signal handled inside a weakref callback loses its exception; the sweep stops anyway."""
+    from ssto_cli import runtime
+
+    class LosingPool(FakePool):
+        def wait_any(self, futures):  # the handler ran, its KeyboardInterrupt was swallowed
+            monkeypatch.setitem(runtime._state, "signal", signal.SIGINT)
+            return set(futures)
+
+    path = sweep_file(tmp_path, """command: optimize
+continuation: false
+parameters:
+  constraints.dynamic_pressure.limit: ["1800 lbf/ft**2", "1900 lbf/ft**2", "2000 lbf/ft**2"]
+""")
+    sweep = load_sweep(path)
+    pool = LosingPool(set())
+    report = run_sweep(sweep, tmp_path / "out", pool=pool)
+    assert report.interrupted
+    assert len(pool.tasks) == 1  # the other two cases were not started
+    assert [r.status for r in report.rows] == ["interrupted", "not run", "not run"]
+
+
 def test_run_sweep_alone_holds_the_lock_and_writes_the_summaries_under_it(tmp_path,
                                                                           monkeypatch):
     from ssto_cli.batch import sweep as sweep_module

@@ -43,6 +43,7 @@ from ssto_cli.io.cases import LoadedCase
 from ssto_cli.model.atmosphere import standard_atmosphere
 from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.reduced.reduce import reduced_trajectory
+from ssto_cli.runtime import raise_if_interrupted
 
 __all__ = ["CampaignReport", "campaign_fingerprint", "foreign_campaign", "load_finished",
            "run_campaign", "run_montecarlo", "write_run", "write_tables"]
@@ -222,8 +223,9 @@ def _local_pool(ctx: CampaignContext, batches: list[list[int]], jobs: int
                 if not done and queue:
                     yield gm.run_batch(ctx, queue.pop())
                     continue
-                if not done:
-                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                if not done:  # at most a second, then a lost interrupt is looked for
+                    done, _ = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
+                    raise_if_interrupted()
                 for f in done:
                     pending.discard(f)
                     yield f.result()
@@ -275,6 +277,7 @@ def run_campaign(ctx: CampaignContext, runs: int, out: Path, *, jobs: int = 1,
             for record in batch:
                 write_run(out, record)
                 records[record["run"]] = record
+            raise_if_interrupted()  # one lost in a wait (a weakref callback) stops it here
             if progress is not None:
                 progress(len(records), runs, reused)
     return [records[k] for k in range(runs)]

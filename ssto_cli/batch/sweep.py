@@ -94,7 +94,7 @@ from ssto_cli.io.digest import canonical_case, canonical_digest, case_digest
 from ssto_cli.io.outputs import remove_stale_temporaries, temporary_path
 from ssto_cli.io.schema import CaseConfig, _allowed_keys, short_repr, validation_problems
 from ssto_cli.model.units import magnitude_in
-from ssto_cli.runtime import PARENT_ENV
+from ssto_cli.runtime import PARENT_ENV, raise_if_interrupted
 
 __all__ = [
     "COMMANDS",
@@ -532,6 +532,11 @@ def stop_running_cases() -> int:
 
 
 # --- pools ----------------------------------------------------------------------------------
+_WAIT_S: Final[float] = 1.0
+"""Longest wait for a case before the sweep looks for a lost interrupt
+(:func:`ssto_cli.runtime.raise_if_interrupted`)."""
+
+
 class _LocalPool:
     """``jobs`` worker threads, each driving one case subprocess at a time."""
 
@@ -548,7 +553,7 @@ class _LocalPool:
     def wait_any(self, futures: Iterable[Any]) -> set[Any]:
         from concurrent.futures import FIRST_COMPLETED, wait
 
-        return set(wait(list(futures), return_when=FIRST_COMPLETED).done)
+        return set(wait(list(futures), timeout=_WAIT_S, return_when=FIRST_COMPLETED).done)
 
     def cancel(self, futures: Iterable[Any]) -> None:
         for f in futures:
@@ -576,7 +581,10 @@ class _DaskPool:
     def wait_any(self, futures: Iterable[Any]) -> set[Any]:
         from distributed import wait
 
-        return set(wait(list(futures), return_when="FIRST_COMPLETED").done)
+        try:
+            return set(wait(list(futures), timeout=_WAIT_S, return_when="FIRST_COMPLETED").done)
+        except TimeoutError:  # none done yet
+            return set()
 
     def cancel(self, futures: Iterable[Any]) -> None:
         self._client.cancel(list(futures))
@@ -844,7 +852,9 @@ def _run_sweep(sweep: Sweep, directory: Path, *, jobs: int | None, scheduler: st
             while queue and len(running) < pool.slots:
                 row = queue.pop(0)
                 submit(row, neighbour(row))
-            for fut in pool.wait_any(running):
+            done = pool.wait_any(running)
+            raise_if_interrupted()
+            for fut in done:
                 row = running.pop(fut)
                 try:
                     outcome: CaseOutcome = fut.result()
