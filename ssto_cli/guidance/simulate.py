@@ -33,10 +33,10 @@ from typing import Any, Protocol
 
 import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ssto_cli.guidance.fast import atmosphere_outputs, axial_load
 from ssto_cli.guidance.functions import ModelFunctions
+from ssto_cli.guidance.interval import held_interval
 from ssto_cli.guidance.law import CONTROLLER_CODES, Command, Decision, Guidance
 from ssto_cli.model.case import Case
 from ssto_cli.model.dispersion import dispersed_model, flown_parameters
@@ -237,6 +237,21 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
                      c.alpha_wanted, c.saturated, c.lift, c.output, c.reference,
                      c.slow.altitude, c.slow.flight_path_angle, c.slow.velocity))
 
+    def ended(t_: float, y_: tuple[float, ...], end_: str, d: Decision, c: Command,
+              mach: float) -> str:
+        """Record the flight's last sample, at the event that ended it; its message."""
+        c_end = guidance.command((y_[0], y_[1], y_[2], y_[3]), d)
+        record(t_, y_, d, c_end if continuous else
+               Command(c.alpha, c.alpha_wanted, c.saturated, c.lift, c_end.output,
+                       c_end.reference, c_end.slow))
+        return {
+            "final_mach": f"reached M {case.target.final_mach:g} at t = {t_:.1f} s",
+            "propellant": f"propellant exhausted at t = {t_:.1f} s, M {mach:.2f}",
+            "altitude_low": f"altitude fell to sea level at t = {t_:.1f} s",
+            "altitude_high": (f"climbed out of the atmosphere at t = {t_:.1f} s, "
+                              f"M {mach:.2f}"),
+        }[end_]
+
     while True:
         state = (y[0], y[1], y[2], y[3])
         if sensors is not None:
@@ -310,6 +325,22 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
                 return rates.first(yy, (cc.alpha, d.eta_ab, d.eta_r))
             return rates.first(yy, u)
 
+        if compiled_step and held is not None:
+            # what solve_ivp returns over the interval, without importing scipy.integrate
+            # where its one step is accepted (the last interval's event, the usual case)
+            one = held_interval(rhs, t, t_next, y, RTOL, ATOL, events)
+            if one is not None:
+                nfev += one.nfev
+                if one.event is None:
+                    t, y = one.t, one.y
+                    if progress is not None:
+                        progress(t, mach)
+                    continue
+                t, y, end = one.t, one.y, _EVENT_NAMES[one.event]
+                message = ended(t, y, end, d, c, mach)
+                break
+        from scipy.integrate import solve_ivp  # (0.4 s of imports: only where needed)
+
         sol = solve_ivp(rhs, (t, t_next), np.array(y), method="RK45", rtol=RTOL, atol=ATOL,
                         first_step=span, max_step=span, events=events)
         nfev += sol.nfev
@@ -321,17 +352,7 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
             t = float(sol.t_events[k][0])
             y = tuple(sol.y_events[k][0].tolist())
             end = _EVENT_NAMES[k]
-            c_end = guidance.command((y[0], y[1], y[2], y[3]), d)
-            record(t, y, d, c_end if continuous else
-                   Command(c.alpha, c.alpha_wanted, c.saturated, c.lift, c_end.output,
-                           c_end.reference, c_end.slow))
-            message = {
-                "final_mach": f"reached M {case.target.final_mach:g} at t = {t:.1f} s",
-                "propellant": f"propellant exhausted at t = {t:.1f} s, M {mach:.2f}",
-                "altitude_low": f"altitude fell to sea level at t = {t:.1f} s",
-                "altitude_high": (f"climbed out of the atmosphere at t = {t:.1f} s, "
-                                  f"M {mach:.2f}"),
-            }[end]
+            message = ended(t, y, end, d, c, mach)
             break
         t, y = float(sol.t[-1]), tuple(sol.y[:, -1].tolist())
         if progress is not None:
