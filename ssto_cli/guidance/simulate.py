@@ -197,9 +197,11 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
         the true one (default: the true state).
     compiled_step
         Sample and hold: integrate each update interval by one compiled Dormand-Prince step
-        (:meth:`CompiledDynamics.step`), with ``solve_ivp`` only where that step would be
-        rejected or an event falls inside the interval; False: every interval by
-        ``solve_ivp`` (the same steps, to rounding; the reference path).
+        (:meth:`CompiledDynamics.step`); where that step would be rejected or an event
+        falls inside the interval, ``solve_ivp``'s result, computed without scipy where its
+        one step is accepted (:func:`ssto_cli.guidance.interval.held_interval`, bit for bit)
+        and by ``solve_ivp`` otherwise; False: every interval by ``solve_ivp`` (the same
+        steps, to rounding; the reference path).
     """
     start = time.perf_counter()
     g = case.guidance
