@@ -7,7 +7,9 @@ Run k of ``ssto montecarlo CASE.yaml --seed S`` is the same flight here (its dra
 the seed, k and the item's name only, docs/models.md section 10). For each run: how it ended,
 the key figures (those of runs.csv), the largest drawn inputs in sigmas and, for a flight to
 orbit, the climb-out's decisions: the climb angle, the hand-over, the cutoff, the measured
-drag factor, the relights. ``--climbout DIR`` also writes the climb-out's per-cycle samples
+drag factor, the relights; and each stretch of the flight over a tracked limit by more than
+0.5 %, with its time, Mach numbers and the law that flew it (a fast controller or the
+climb-out). ``--climbout DIR`` also writes the climb-out's per-cycle samples
 to DIR/climbout-runK.csv (time, state, controls, predicted apogee altitude), to compare a
 failing run's decisions with a good one's.
 """
@@ -20,8 +22,11 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 import ssto_cli.guidance.climbout as climbout
 from ssto_cli.guidance import montecarlo as gm
+from ssto_cli.guidance.law import CONTROLLER_CODES
 from ssto_cli.io.cases import load_case
 from ssto_cli.model.atmosphere import standard_atmosphere
 from ssto_cli.model.dynamics import AscentModel
@@ -36,6 +41,25 @@ def _sigmas(ctx: gm.CampaignContext, inputs: dict[str, float]) -> list[tuple[flo
         if sigma and name in inputs:
             out.append((inputs[name] / sigma, name))
     return sorted(out, key=lambda x: -abs(x[0]))
+
+
+def _over_limits(arrays: dict[str, np.ndarray], cons: dict[str, dict[str, float]]) -> None:
+    """Print each stretch over a tracked limit by more than 0.5 %, and the law that flew it."""
+    laws = {code: name for name, code in CONTROLLER_CODES.items()}
+    laws[climbout.CLIMBOUT_CONTROLLER] = "climb-out"
+    for name in ("dynamic_pressure", "axial_load", "heating"):
+        c = cons[name]
+        if not c["max_overshoot"] > 0.005:
+            continue
+        ratio = np.asarray(arrays[name]) / (c["max"] / (1.0 + c["max_overshoot"]))
+        over = np.r_[0, (ratio > 1.005).astype(int), 0]
+        edges = np.flatnonzero(np.diff(over))
+        for s, e in zip(edges[::2], edges[1::2], strict=True):
+            t, mach = arrays["time"], arrays["mach"]
+            flown = sorted({laws.get(int(x), str(x)) for x in arrays["controller"][s:e]})
+            print(f"  {name} over its limit by up to {100 * (ratio[s:e].max() - 1):.2f} %: "
+                  f"t = {t[s]:.1f}-{t[e - 1]:.1f} s, M {mach[s]:.2f}-{mach[e - 1]:.2f}, "
+                  f"flown by {', '.join(flown)}")
 
 
 def main() -> None:
@@ -60,6 +84,14 @@ def main() -> None:
         return res
 
     climbout.climb_out = recorded  # the campaign's flight calls it by the module's name
+    flown: dict[str, Any] = {}
+    figures = gm._figures
+
+    def kept(case_k: Any, flight: Any, arrays: Any, cons: Any) -> Any:  # the run's trajectory
+        flown.update(arrays=arrays, cons=cons)
+        return figures(case_k, flight, arrays, cons)
+
+    gm._figures = kept
     for k in args.runs:
         flown_climbouts.clear()
         rec = gm.fly_run(ctx, k)
@@ -69,6 +101,7 @@ def main() -> None:
         for key in gm.output_columns(case):
             if f.get(key) is not None and not key.startswith("time_over_limit"):
                 print(f"  {key} = {f[key]:.6g}")
+        _over_limits(flown["arrays"], flown["cons"])
         big = ", ".join(f"{n} {s:+.1f}" for s, n in _sigmas(ctx, rec["inputs"])[:6])
         print(f"  largest draws (sigmas): {big}")
         for name, h in (("density", (50, 60, 70, 80)), ("temperature", (50, 60, 70))):
