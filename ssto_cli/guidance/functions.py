@@ -170,7 +170,7 @@ def code_digest(root: Path | None = None) -> str:
 
     The sources and data files of :data:`SOURCES` (``root``: another copy of the package,
     :func:`ssto_cli.results.record.package_digest`), :data:`KEY_FORMAT` and the versions of
-    Python, numpy, scipy (the flight step's Runge-Kutta tableau is ``scipy.integrate``'s) and
+    Python, numpy, scipy (the step's Runge-Kutta tableau is ``scipy.integrate.RK45``'s) and
     CasADi (which also names the library, with the compiler and its flags).
     """
     import scipy  # the package alone (its version); not scipy.integrate

@@ -16,7 +16,8 @@ tolerances ``solve_ivp`` gives it, so the values are solve_ivp's bit for bit (a 
 them to it). In every other case it returns None and the caller calls ``solve_ivp``.
 
 The RK45 tableau is scipy's (Dormand and Prince 1980; the dense output of Shampine 1986),
-written as ``scipy.integrate.RK45`` writes it, so each constant is the same double.
+written as ``scipy.integrate.RK45`` writes it, so each constant is the same double; the
+compiled Dormand-Prince step of the flight is built from the same arrays.
 """
 
 from __future__ import annotations

@@ -34,6 +34,7 @@ from typing import Any, Protocol
 import casadi as ca
 import numpy as np
 
+from ssto_cli.guidance import interval as rk45
 from ssto_cli.guidance.fast import atmosphere_outputs, axial_load
 from ssto_cli.guidance.functions import ModelFunctions
 from ssto_cli.guidance.interval import held_interval
@@ -95,19 +96,17 @@ class CompiledDynamics:
         """
         if mode not in self._steps:
             def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
-                from scipy.integrate._ivp.rk import RK45
-
                 y, u, h = ca.SX.sym("y", 4), ca.SX.sym("u", 3), ca.SX.sym("h")
                 f = _rate_function(m, mode)
                 k = [f(y, u)]
-                for i in range(1, RK45.n_stages):
-                    dy = sum(float(RK45.A[i, j]) * k[j] for j in range(i)
-                             if RK45.A[i, j] != 0.0)
+                for i in range(1, len(rk45.B)):  # scipy's RK45 tableau (guidance.interval)
+                    dy = sum(float(rk45.A[i, j]) * k[j] for j in range(i)
+                             if rk45.A[i, j] != 0.0)
                     k.append(f(y + h * dy, u))
-                y_new = y + h * sum(float(b) * kk for b, kk in zip(RK45.B, k, strict=True)
+                y_new = y + h * sum(float(b) * kk for b, kk in zip(rk45.B, k, strict=True)
                                     if b != 0.0)
                 k.append(f(y_new, u))
-                err = h * sum(float(e) * kk for e, kk in zip(RK45.E, k, strict=True)
+                err = h * sum(float(e) * kk for e, kk in zip(rk45.E, k, strict=True)
                               if e != 0.0)
                 scale = ATOL + ca.fmax(ca.fabs(y), ca.fabs(y_new)) * RTOL
                 norm = ca.norm_2(err / scale) / math.sqrt(4.0)
