@@ -222,3 +222,59 @@ def test_a_vehicle_with_less_drag_than_measured_under_power_ends_below_the_orbit
     assert r.success, r.message
     assert -NMI / 2 < r.figures["apogee_error_m"] < 0.1 * NMI
     assert r.figures["measured_drag_scale"] == pytest.approx(0.92, abs=0.005)
+
+
+def _climbout_axial_load(model, case, flown, r):
+    from ssto_cli.guidance.simulate import flight_arrays
+
+    a = flight_arrays(flown, r.samples, guidance_model=model)
+    powered = np.asarray(r.samples["time"]) <= r.cutoff_time_s
+    return np.asarray(a["axial_load"])[powered]
+
+
+def test_the_climb_out_holds_the_measured_axial_load_of_a_vehicle_with_more_thrust(
+        default_vehicle):
+    # 3 % more thrust than the model (the rocket's 3-sigma): holding the rocket's throttle to
+    # the limit on the model's forces, open loop, flew the vehicle 5.3 % over 1 g (and the
+    # nominal one 0.78 %, the throttle set at the angle of attack before the rocket); closed on
+    # the measured axial load it stays within the cycle's own drift of the limit
+    from ssto_cli.guidance.climbout import climb_out
+    from ssto_cli.model.case import Dispersion
+    from ssto_cli.model.dispersion import dispersed_model
+
+    case, model = default_vehicle
+    flown = dispersed_model(model, Dispersion(thrust=1.03, lift=1.05))
+    r = climb_out(case, model, flown, RUN12_START, 1000.0, 1)
+    assert r.success, r.message
+    a = _climbout_axial_load(model, case, flown, r)
+    assert a.max() < 1.005
+    assert np.max(r.samples["throttle_rocket"]) > 0.2  # the rocket flown, at the limit
+    assert a.max() > 0.99
+
+
+class _BiasedAccelerometer:
+    """Sensors of a campaign whose axial-load reading is 1 % high; counts its updates."""
+
+    def __init__(self) -> None:
+        self.updates = 0
+
+    def update(self, t, y) -> None:
+        self.updates += 1
+
+    def error(self, name: str) -> float:
+        return 0.01 if name == "axial_load" else 0.0
+
+
+def test_the_climb_out_reads_the_axial_load_through_the_campaign_sensors(default_vehicle):
+    # the accelerometers read 1 % high: the flown load is held 1 % below the limit; the
+    # sensors advance at the tracking's 10 Hz through the 1 Hz climb-out cycles
+    from ssto_cli.guidance.climbout import climb_out
+
+    case, model = default_vehicle
+    sensors = _BiasedAccelerometer()
+    r = climb_out(case, model, model, RUN12_START, 1000.0, 1, sensors)
+    assert r.success, r.message
+    a = _climbout_axial_load(model, case, model, r)
+    assert 0.985 < a.max() < 0.995
+    cycles = r.samples["time"].size - 1
+    assert sensors.updates >= 10 * (cycles - 1)

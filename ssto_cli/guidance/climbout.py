@@ -154,6 +154,9 @@ class ClimbOutLaw:
     case: Case
     mode: int
     gamma_c: float
+    axial_bias: float = 0.0
+    """Measured-minus-model axial load, g0: the rocket's throttle holds the model's load plus
+    this at the limit (0: open loop on the model)."""
 
     def __post_init__(self) -> None:
         self.inverter = LiftInverter(self.model)
@@ -188,7 +191,11 @@ class ClimbOutLaw:
         return alpha, lift, sat
 
     def throttles(self, state: np.ndarray, alpha: float) -> tuple[float, float]:
-        """Air-breather full; the rocket by Eq. (22), held to the axial-load limit."""
+        """Air-breather full; the rocket by Eq. (22), held to the axial-load limit.
+
+        The limit is held on the model's load plus :attr:`axial_bias` (the measured one's
+        difference from the model's, :func:`climb_out`).
+        """
         v, _, r, m = (float(x) for x in state)
         model = self.model
         fc = model.flight_condition(v, r)
@@ -196,23 +203,41 @@ class ClimbOutLaw:
         t_ab = float(engine.max_thrust(fc.mach, fc.altitude, self.mode))
         isp_ab = float(engine.specific_impulse(fc.mach, fc.altitude, self.mode))
         lift, drag = (float(x) for x in model.aerodynamic_forces(fc, alpha))
-        rocket = model.vehicle.rocket
         effective = (t_ab * math.cos(alpha) - drag) / t_ab * isp_ab if t_ab > 0 else -math.inf
-        if effective >= rocket.specific_impulse:
+        if effective >= model.vehicle.rocket.specific_impulse:
             return 1.0, 0.0
-        eta_r = 1.0
+        return 1.0, self._held_rocket(m, t_ab, lift, drag, alpha)
+
+    def _held_rocket(self, m: float, t_ab: float, lift: float, drag: float,
+                     alpha: float) -> float:
+        """The rocket's throttle that holds the axial-load limit (1 with the limit off)."""
         a = self.case.constraints.axial_load
-        if a.enabled:
-            base = t_ab - drag * math.cos(alpha) + lift * math.sin(alpha)
-            eta_r = (a.limit * m * model.g0 - base) / rocket.max_thrust
-        return 1.0, min(max(eta_r, 0.0), 1.0)
+        if not a.enabled:
+            return 1.0
+        base = t_ab - drag * math.cos(alpha) + lift * math.sin(alpha)
+        eta_r = ((a.limit - self.axial_bias) * m * self.model.g0 - base
+                 ) / self.model.vehicle.rocket.max_thrust
+        return min(max(eta_r, 0.0), 1.0)
 
     def powered_controls(self, state: np.ndarray) -> tuple[float, float, float, float, int]:
-        """(alpha, eta_ab, eta_r, lift command, saturation) under power."""
+        """(alpha, eta_ab, eta_r, lift command, saturation) under power.
+
+        With the rocket lit, the steering is solved again with its thrust, and the rocket's
+        throttle held to the axial limit again at that angle of attack, then the steering
+        once more: the load the model gives under the flown controls is the one held (at
+        the first angle alone it was up to 0.7 % over it).
+        """
         alpha, lift, sat = self.steer(state, 1.0, 0.0)
         eta_ab, eta_r = self.throttles(state, alpha)
         if eta_r > 0.0:
             alpha, lift, sat = self.steer(state, eta_ab, eta_r)
+            v, _, r, m = (float(x) for x in state)
+            fc = self.model.flight_condition(v, r)
+            t_ab = float(self.model.vehicle.engine.max_thrust(fc.mach, fc.altitude, self.mode))
+            lift_a, drag_a = (float(x) for x in self.model.aerodynamic_forces(fc, alpha))
+            eta_r = self._held_rocket(m, t_ab, lift_a, drag_a, alpha)
+            if eta_r > 0.0:
+                alpha, lift, sat = self.steer(state, eta_ab, eta_r)
         return alpha, eta_ab, eta_r, lift, sat
 
     # --- predictor ---------------------------------------------------------------------------
@@ -406,6 +431,14 @@ def _density_ratio(model: AscentModel, flown: AscentModel, state: np.ndarray) ->
     return float(flown.flight_condition(v, r).dynamic_pressure) / q_model if q_model > 0 else 1.0
 
 
+def _axial_load(m_: AscentModel, state: np.ndarray, alpha: float, mode: int,
+                controls: tuple[float, float]) -> float:
+    """The axial load factor of Eq. (6a) of a model at a state under (eta_ab, eta_r), g0."""
+    v, _, r, m = (float(x) for x in state)
+    f = m_.forces(v, r, alpha, controls[0], controls[1], mode)
+    return float(m_.load_factors(f.thrust, f.lift, f.drag, alpha, m)[0])
+
+
 def _low_pass(previous: float, value: float, period: float, time_constant: float = 5.0) -> float:
     """First-order filter of a measured factor."""
     return previous + min(1.0, period / time_constant) * (value - previous)
@@ -459,11 +492,22 @@ def choose_climb_angle(case: Case, model: AscentModel, state: np.ndarray, mode: 
     return ClimbOutLaw(model, case, mode, grid[k]), sorted(evaluated.items())
 
 
+AXIAL_BIAS_TIME = 2.0
+"""Time constant of the low-passed measured-minus-model axial load of the climb-out, s."""
+
+
 def climb_out(case: Case, model: AscentModel, flown: AscentModel, start: np.ndarray,
-              t0: float, mode: int) -> ClimbOutResult:
+              t0: float, mode: int, sensors: Any = None) -> ClimbOutResult:
     """Fly the climb-out law from ``start`` (V, gamma, r, m) at time ``t0`` to the edge.
 
-    ``model`` is the design model (the predictor's), ``flown`` the flown one.
+    ``model`` is the design model (the predictor's), ``flown`` the flown one. Under power
+    the rocket's throttle is closed on the measured axial load: at each cycle the
+    accelerometers read the flown vehicle's load under the controls flown until then (times
+    1 + the axial-load sensor's error of ``sensors``, a campaign's
+    :class:`~ssto_cli.guidance.montecarlo.CampaignSensors`, advanced at its own update rate;
+    without it the flown load as it is), and the difference from the model's load under the
+    same controls, low-passed (``AXIAL_BIAS_TIME``, the first reading as it is), is taken off
+    the limit the model's throttle holds.
     """
     wall = time.perf_counter()
     co = case.guidance.climbout
@@ -491,11 +535,28 @@ def climb_out(case: Case, model: AscentModel, flown: AscentModel, start: np.ndar
     drag_scale = 1.0
     relit = 0
     coast_laws: dict[tuple[float, float], ClimbOutLaw] = {}
+    # the sensors' updates a cycle (their noise advanced at its own rate)
+    sensor_steps = max(1, round(period / case.guidance.update_period))
+    held: tuple[float, float, float] | None = None  # (alpha, eta_ab, eta_r) flown under power
+    axial_bias = 0.0
     while True:
+        if sensors is not None:
+            for _ in range(sensor_steps):
+                sensors.update(t, y)
         if powered:  # air data: the flown density over the model's; the cut on the least drag
             drag_scale = _low_pass(drag_scale, _density_ratio(model, flown, y), period)
             coast = _coast_law(coast_laws, model, case, mode, law.gamma_c, drag_scale,
                                drag_scale * least_drag)
+            # accelerometers: the measured axial load under the controls flown until now
+            # (the first cycle: the model's at this state) against the model's
+            a_controls = held if held is not None else law.powered_controls(y)[:3]
+            error = 0.0 if sensors is None else sensors.error("axial_load")
+            measured = (_axial_load(flown, y, a_controls[0], mode, a_controls[1:])
+                        * (1.0 + error))
+            bias = measured - _axial_load(model, y, a_controls[0], mode, a_controls[1:])
+            axial_bias = bias if held is None else _low_pass(axial_bias, bias, period,
+                                                             AXIAL_BIAS_TIME)
+            law.axial_bias = axial_bias
             predicted = coast.coast_apogee(y)
             if predicted >= r_cut:
                 powered, cutoff = False, t
@@ -525,6 +586,7 @@ def climb_out(case: Case, model: AscentModel, flown: AscentModel, start: np.ndar
                 if vernier_before < r_target - 0.25 * tol:
                     eta_r = co.vernier_throttle
         record(t, y, alpha, eta_ab, eta_r, lift, sat, predicted)
+        held = (alpha, eta_ab, eta_r)
         if t - t0 >= t_max:
             end, message = "time_limit", f"climb-out time limit {t_max:.0f} s reached"
             break
@@ -533,6 +595,7 @@ def climb_out(case: Case, model: AscentModel, flown: AscentModel, start: np.ndar
         if powered or eta_r > 0.0:
             # the cycle ahead predicted: the cut (or the vernier's end) inside it if it crosses
             if powered:
+                coast.axial_bias = axial_bias
                 pred, cutter, target = coast.powered_interval(y, period), coast, r_cut
             else:
                 pred = vernier.held_interval(y, period, (alpha, eta_ab, eta_r))

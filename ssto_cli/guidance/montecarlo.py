@@ -335,8 +335,9 @@ def _fly_to_orbit(ctx: CampaignContext, kit: _Kit, case: Case, flown: AscentMode
     """A run of a ``target.stop: orbit`` case: the law to the climb-out start, then the climb-out.
 
     As ``ssto guide`` flies it (:func:`ssto_cli.guidance.climbout.guide_to_orbit`), on the
-    campaign's slow manifold; the climb-out's predictor keeps the design model and its air
-    data the flown vehicle (the sensor errors of the campaign act until the hand-over).
+    campaign's slow manifold; the climb-out's predictor keeps the design model, its air
+    data the flown vehicle, and its accelerometers (the rocket's throttle closed on the
+    measured axial load) the campaign's axial-load sensor errors.
     Returns the flight, the joined arrays, their constraint report and the climb-out figures.
     """
     from ssto_cli.guidance.climbout import climb_out, climbout_start_mach, handover_samples
@@ -355,7 +356,8 @@ def _fly_to_orbit(ctx: CampaignContext, kit: _Kit, case: Case, flown: AscentMode
         return flight, arrays, cons, out
     s, _ = taken
     state = np.array([s[k][-1] for k in ("velocity", "flight_path_angle", "radius", "mass")])
-    co = climb_out(case, model, flown, state, float(s["time"][-1]), int(s["mode"][-1]))
+    co = climb_out(case, model, flown, state, float(s["time"][-1]), int(s["mode"][-1]),
+                   sensors)
     joined = {k: np.concatenate([s[k], co.samples[k][1:]]) for k in s}
     arrays = flight_arrays(flown, joined, guidance_model=model)
     for key in ORBIT_COLUMNS:
