@@ -99,6 +99,37 @@ def test_lift_inverter_reproduces_the_commanded_normal_force(paper_model):
             assert t == pytest.approx(float(thrust), rel=1e-12)
 
 
+@pytest.mark.parametrize("name", OUTPUTS)
+@pytest.mark.parametrize("point", POINTS)
+def test_fused_command_is_the_controllers_lift_and_the_inversion(paper_model, outputs, name,
+                                                                 point):
+    """LiftInverter.command (Eq. 27 and its inversion in one compiled function) gives the
+    lift of FastController.lift and the alpha of LiftInverter at that lift, off the slow
+    point (dr', the PD error and h2 all nonzero) and at a measured y."""
+    m = paper_model
+    v_s, h_s, mode = point
+    mass = 100e3
+    energy, ref = _slow_point(m, v_s, h_s, math.radians(1.2))
+    ref = ref._replace(lift=0.9 * mass * (m.mu / ref.radius**2 - v_s**2 / ref.radius))
+    r = ref.radius + 100.0
+    v = math.sqrt(2 * (energy + m.mu / r))
+    gamma = ref.flight_path_angle - 0.002
+    ctrl = FastController(name, ControllerGains(0.1, 0.9))
+    inv = LiftInverter(m)
+    fused = inv.command(mode)
+    d = outputs.evaluate(name, r, energy, mass, mode, 0.8, 0.1)
+    y_ref = outputs.evaluate(name, ref.radius, energy, mass, mode, 0.8, 0.1).value
+    for measured in (None, (1.0 - 1e-3) * d.value):
+        lift, _ = ctrl.lift(outputs, v, gamma, r, mass, ref, y_ref, mode, 0.8, 0.1,
+                            measured=measured, energy=energy)
+        alpha, residual, _ = inv(v, r, lift, mode, 0.9, 0.05)
+        y = d.value if measured is None else measured
+        got = fused.call(v, gamma, r, mass, *ref, y, y_ref, d.h1, d.h2,
+                         ctrl.gains.k_p, ctrl.gains.k_d, 0.9, 0.05)
+        assert got == pytest.approx((lift, alpha), rel=1e-12, abs=1e-15)
+        assert abs(residual) < 1e-6 * abs(lift)  # a solved inversion (alpha in the band)
+
+
 def _slow_point(model, v, h, gamma_s):
     r_s = model.earth_radius + h
     energy = float(model.specific_energy(v, r_s))

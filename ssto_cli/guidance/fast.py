@@ -46,7 +46,7 @@ import math
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import casadi as ca
 
@@ -54,6 +54,7 @@ from ssto_cli.guidance.functions import ModelFunctions
 from ssto_cli.model.case import ControllerGains
 from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.numerics.compiled import Compiled
+from ssto_cli.numerics.xp import is_symbolic
 
 __all__ = [
     "OUTPUTS",
@@ -102,13 +103,19 @@ class OutputDerivatives(NamedTuple):
     """d^2h/dr^2."""
 
 
-def linearizing_lift(model: AscentModel, speed: float, gamma: float, radius: float, mass: float,
-                     ref: SlowReference, h1: float, h2: float, nu: float) -> float:
-    """Normal force that makes y'' = nu on the fast manifold, Eq. (27), N."""
+def linearizing_lift(model: AscentModel, speed: Any, gamma: Any, radius: Any, mass: Any,
+                     ref: SlowReference, h1: Any, h2: Any, nu: Any) -> Any:
+    """Normal force that makes y'' = nu on the fast manifold, Eq. (27), N.
+
+    Floats (``math``) or CasADi expressions (the fused command of
+    :meth:`LiftInverter.command`): the same operations in the same order.
+    """
+    cos, sin = ((ca.cos, ca.sin) if is_symbolic(speed, gamma, radius, mass, nu)
+                else (math.cos, math.sin))
     mu = model.mu
     v, r = speed, radius
-    cg, sg = math.cos(gamma), math.sin(gamma)
-    dr = v * sg - ref.velocity * math.sin(ref.flight_path_angle)
+    cg, sg = cos(gamma), sin(gamma)
+    dr = v * sg - ref.velocity * sin(ref.flight_path_angle)
     g_net = mu / r**2 - v**2 / r
     g_net_s = mu / ref.radius**2 - ref.velocity**2 / ref.radius
     ratio = v / ref.velocity
@@ -116,7 +123,7 @@ def linearizing_lift(model: AscentModel, speed: float, gamma: float, radius: flo
         g_net * cg**2
         + mu / (v * r**2) * dr * sg
         + ref.lift / mass * ratio * cg
-        - g_net_s * ratio * math.cos(ref.flight_path_angle) * cg
+        - g_net_s * ratio * cos(ref.flight_path_angle) * cg
         - (h2 / h1) * dr**2
         + nu / h1
     )
@@ -492,6 +499,7 @@ class LiftInverter:
         self.model = model
         self.functions = ModelFunctions(model, native_directory)
         self._fn: dict[int, Compiled] = {}
+        self._commands: dict[int, Compiled] = {}
 
     def _build(self, mode: int) -> Compiled:
         def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
@@ -514,3 +522,37 @@ class LiftInverter:
             self._fn[mode] = self._build(mode)
         alpha, residual, thrust = self._fn[mode].call(speed, radius, lift, eta_ab, eta_r)
         return alpha, residual, thrust
+
+    def command(self, mode: int) -> Compiled:
+        """The fast law's lift command and its angle of attack in one compiled call.
+
+        Inputs (V, gamma, r, m; the slow point r_s, gamma_s, V_s, L_s; the output y, its
+        reference y_ref, h1, h2; the PD gains k_P, k_D; the throttles eta_ab, eta_r); output
+        (L, alpha): the normal force of Eq. (27) with the PD input of :func:`pd_input`
+        (:meth:`FastController.lift`'s, the same operations in the same order) and the
+        angle of attack that gives it (:meth:`__call__`'s alpha at that L, unclipped). One
+        call of a guidance update where there were a compiled call and the Python of the
+        law's arithmetic.
+        """
+        fn = self._commands.get(mode)
+        if fn is None:
+            fn = self._commands[mode] = self.functions.function(
+                f"fast_command_{mode}", lambda m: _fast_command(m, mode), cse=True)
+        return fn
+
+
+def _fast_command(m: AscentModel, mode: int) -> tuple[list[ca.SX], list[ca.SX]]:
+    """The parts of :meth:`LiftInverter.command` in an engine mode."""
+    v, gamma, r, mass, r_s, gamma_s, v_s, l_s, y, y_ref, h1, h2, k_p, k_d = (
+        ca.SX.sym(n) for n in ("V", "gamma", "r", "m", "r_s", "gamma_s", "V_s", "L_s", "y",
+                               "y_ref", "h1", "h2", "k_P", "k_D"))
+    eta = ca.SX.sym("eta", 2)
+    ref = SlowReference(r_s, gamma_s, v_s, l_s)
+    dr = v * ca.sin(gamma) - v_s * ca.sin(gamma_s)  # as FastController.lift
+    nu = pd_input(PDGains(k_p, k_d), y, y_ref, h1, dr)
+    lift = linearizing_lift(m, v, gamma, r, mass, ref, h1, h2, nu)
+    fc = m.flight_condition(v, r)
+    thrust, _ = m.propulsion(fc, eta[0], eta[1], mode)
+    alpha = m.alpha_for_normal_force(fc, thrust, lift)  # as LiftInverter._build
+    return ([v, gamma, r, mass, r_s, gamma_s, v_s, l_s, y, y_ref, h1, h2, k_p, k_d, eta],
+            [ca.vertcat(lift, alpha)])

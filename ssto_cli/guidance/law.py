@@ -42,11 +42,12 @@ from ssto_cli.guidance.fast import (
     FastController,
     LiftInverter,
     OutputModels,
-    SlowReference,
+    PDGains,
 )
 from ssto_cli.model.case import CONSTRAINT_NAMES, Case
 from ssto_cli.model.dispersion import flown_parameters
 from ssto_cli.model.dynamics import AscentModel
+from ssto_cli.numerics.compiled import Compiled
 from ssto_cli.reduced.reduce import SlowManifold, SlowPoint
 
 __all__ = ["CONTROLLER_CODES", "Command", "Decision", "Guidance"]
@@ -184,6 +185,11 @@ class Guidance:
         self.controllers = {
             name: FastController(name, getattr(g, name)) for name in OUTPUTS
         }
+        # their gains, and the fused command of each engine mode (LiftInverter.command, of
+        # the inverter flown: a campaign's law takes its process's), read every update
+        self._gains = {name: PDGains(c.gains.k_p, c.gains.k_d)
+                       for name, c in self.controllers.items()}
+        self._commands: dict[int, Compiled] = {}
         # the limits, looked up once (the supervisor reads them several times an update)
         cons = self.case.constraints
         self._limit = {name: cons.by_name(name).limit for name in CONSTRAINT_NAMES}
@@ -480,17 +486,23 @@ class Guidance:
         g0 = model.g0
         energy = self._energy(v, r)
         slow = self.slow_point(energy, m)
-        ref = _new(SlowReference, (model.earth_radius + slow.altitude, slow.flight_path_angle,
-                                   slow.velocity, slow.lift))
         y_ref = self.reference(decision, slow, energy, m)
-        measured = (self.value(decision.controller, r, energy, m, decision.mode)
-                    if self.measured is not None and decision.controller in _MEASURED else None)
+        name, mode = decision.controller, decision.mode
+        measured = (self.value(name, r, energy, m, mode)
+                    if self.measured is not None and name in _MEASURED else None)
         plan = decision.eta_ab_plan  # decision.planned_eta_ab, without its property
-        lift, out = self.controllers[decision.controller].lift(
-            self.outputs, v, gamma, r, m, ref, y_ref, decision.mode,
-            decision.eta_ab if plan is None else plan, decision.eta_r, measured=measured,
-            energy=energy)
-        wanted, _, _ = self.inverter(v, r, lift, decision.mode, decision.eta_ab, decision.eta_r)
+        # the output at the law's throttle, then Eq. (27) and its inversion in one compiled
+        # call (LiftInverter.command: FastController.lift and the inverter's operations)
+        out = self.outputs.evaluate(name, r, energy, m, mode,
+                                    decision.eta_ab if plan is None else plan, decision.eta_r)
+        k_p, k_d = self._gains[name]
+        fn = self._commands.get(mode)
+        if fn is None:
+            fn = self._commands[mode] = self.inverter.command(mode)
+        lift, wanted = fn.call(v, gamma, r, m, model.earth_radius + slow.altitude,
+                               slow.flight_path_angle, slow.velocity, slow.lift,
+                               out.value if measured is None else measured, y_ref, out.h1,
+                               out.h2, k_p, k_d, decision.eta_ab, decision.eta_r)
         sat = 0
         if self._enabled["normal_load"] and abs(lift) > self._limit["normal_load"] * m * g0:
             # the normal-load limit bounds the lift command (|n| ~ |L| / (m g0) at small alpha)
