@@ -203,6 +203,14 @@ class AirData:
         self._memo = (radius, energy, mass, out)
         return out
 
+    def estimates(self, radius: float, energy: float, mass: float
+                  ) -> tuple[float, float, float, float]:
+        """(q, its 1-sigma relative bias, Q, its bias) at the navigation state."""
+        memo = self._memo
+        if memo is not None and memo[0] == radius and memo[1] == energy and memo[2] == mass:
+            return memo[3]
+        return self._estimates(radius, energy, mass)
+
     def value(self, name: str, radius: float, energy: float, mass: float) -> float:
         """The estimate of q or Q at the navigation state."""
         memo = self._memo  # :meth:`_estimates`' memo read here (asked several times an update)

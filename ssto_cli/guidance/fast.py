@@ -318,16 +318,19 @@ class OutputModels:
                                                      eta_r)[0]
 
     def known_at(self, state: tuple[float, ...], atmosphere: tuple[float, ...],
-                 axial: float, alpha: float, mode: int, eta_ab: float, eta_r: float) -> None:
+                 axial: float, alpha: float, mode: int, eta_ab: float, eta_r: float,
+                 energy: float | None = None) -> None:
         """Take values of this model at a state computed elsewhere, as if computed here.
 
         ``atmosphere`` is :meth:`atmosphere` at the state (V, gamma, r, m) and ``axial``
         :meth:`flown_axial_load` there at (alpha, mode, eta_ab, eta_r): the flight's compiled
         step evaluates both at the state it ends in (the same expressions of the same model),
         so that the next update's air data and accelerometers read them without a call.
+        ``energy``: the model's E there, computed with them (default: computed here).
         """
         v, _, r, m = state
-        energy = float(self.model.specific_energy(v, r))  # the key, as the callers compute it
+        if energy is None:  # the key, as the callers compute it
+            energy = float(self.model.specific_energy(v, r))
         self._atmosphere_memo = (r, energy, atmosphere)
         self._axial_memo = ((v, r, m, alpha, mode, eta_ab, eta_r), axial)
 

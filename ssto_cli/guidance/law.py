@@ -280,21 +280,27 @@ class Guidance:
         the larger of the level value and the load flown since the last update (the level
         axial load lags it where the flight is not level).
         """
-        v, _, r, m = state
         if energy is None:
-            energy = self._energy(v, r)
-        mode = self._mode if self._mode is not None else 0
+            energy = self._energy(state[0], state[2])
         out = {}
-        enabled, hold = self._enabled, self._hold
         for name in names:
-            if not enabled[name]:
-                continue
-            value = self.value(name, r, energy, m, mode)
-            if name == "axial_load" and self._alpha_flown is not None:
-                source = self.measured if self.measured is not None else self.outputs
-                value = max(value, source.flown_axial_load(v, r, m, self._alpha_flown, mode))
-            out[name] = value / hold[name]
+            ratio = self._ratio(name, state, energy)
+            if ratio is not None:
+                out[name] = ratio
         return out
+
+    def _ratio(self, name: str, state: tuple[float, float, float, float], energy: float
+               ) -> float | None:
+        """:meth:`_ratios` of one limit (None where it is not enabled)."""
+        if not self._enabled[name]:
+            return None
+        v, _, r, m = state
+        mode = self._mode if self._mode is not None else 0
+        value = self.value(name, r, energy, m, mode)
+        if name == "axial_load" and self._alpha_flown is not None:
+            source = self.measured if self.measured is not None else self.outputs
+            value = max(value, source.flown_axial_load(v, r, m, self._alpha_flown, mode))
+        return value / self._hold[name]
 
     def held_limit(self, name: str) -> float:
         """The value the guidance holds limit ``name`` at (below it by the margin, if any)."""
@@ -327,16 +333,20 @@ class Guidance:
         axial load, then heating), so two limits both near 1 cannot chatter. Only the later
         limits are evaluated, and the tracked one only when one of them is reached.
         """
-        later = self._ratios(state, _LATER.get(self._controller or "", _SEQUENCE), energy)
-        if not later:
+        if energy is None:
+            energy = self._energy(state[0], state[2])
+        # the largest ratio of the later limits, the first of equal ones (as max() takes)
+        name, largest = None, -math.inf
+        for later in _LATER.get(self._controller or "", _SEQUENCE):
+            ratio = self._ratio(later, state, energy)
+            if ratio is not None and (name is None or ratio > largest):
+                name, largest = later, ratio
+        if name is None or largest < 1.0:
             return None
-        name = max(later, key=later.__getitem__)
-        if later[name] < 1.0:
-            return None
-        current = (self._ratios(state, (self._controller,), energy).get(self._controller,
-                                                                         -math.inf)
-                   if self._controller in _SEQUENCE else -math.inf)
-        return name if later[name] > current else None
+        current = None
+        if self._controller in _SEQUENCE:
+            current = self._ratio(self._controller, state, energy)
+        return name if largest > (-math.inf if current is None else current) else None
 
     def _tracker_mode(self, speed: float, radius: float) -> int:
         engine = self.model.vehicle.engine
@@ -415,10 +425,11 @@ class Guidance:
         g = self.model.mu / r**2
         # the estimates read directly where the air data give them (as :meth:`value` does)
         airdata = self.airdata if self.measured is not None else None
-        for name, k in (("dynamic_pressure", 2.0), ("heating", 3.0)):
+        estimates = airdata.estimates(r, energy, m) if airdata is not None else None
+        for name, k, at in (("dynamic_pressure", 2.0, 0), ("heating", 3.0, 2)):
             if not self._enabled[name]:
                 continue
-            y = (airdata.value(name, r, energy, m) if airdata is not None
+            y = (estimates[at] if estimates is not None
                  else self.value(name, r, energy, m, d.mode))
             hold = (1.0 + LIMIT_THROTTLE_DEADBAND) * self._hold[name]
             if y <= hold:
@@ -484,8 +495,12 @@ class Guidance:
         v, gamma, r, m = state
         model = self.model
         g0 = model.g0
-        energy = self._energy(v, r)
-        slow = self.slow_point(energy, m)
+        # E and the slow point of the state decide() was given, read from their memos here
+        memo = self._energy_memo
+        energy = memo[2] if memo[0] == v and memo[1] == r else self._energy(v, r)
+        kept = self._slow_memo
+        slow = (kept[2] if kept is not None and kept[0] == energy and kept[1] == m
+                else self.slow_point(energy, m))
         y_ref = self.reference(decision, slow, energy, m)
         name, mode = decision.controller, decision.mode
         measured = (self.value(name, r, energy, m, mode)

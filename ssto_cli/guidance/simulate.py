@@ -86,13 +86,14 @@ class CompiledDynamics:
         """One Dormand-Prince 5(4) step of Eq. (1) at held controls, compiled.
 
         Inputs (y, u, h); output (y_new, error norm, Mach at y_new, q, q1, q2, Q, Q1, Q2 at
-        y_new, axial load at y_new and u): the step and the error estimate of
+        y_new, axial load at y_new and u, E at y_new): the step and the error estimate of
         ``scipy.integrate.RK45`` (same tableau, error norm RMS of err / (atol + rtol max(|y|,
         |y_new|)), accepted below 1), so an accepted step is the step solve_ivp takes over an
         update interval when its first step spans it; the Mach number is :attr:`mach`'s
         expression at y_new, the air data (q, Q and their altitude derivatives) and the axial
         load :class:`~ssto_cli.guidance.fast.OutputModels`' expressions there, which the next
-        update reads (one compiled call an update where there were three).
+        update reads (one compiled call an update where there were three), and E the model's
+        ``specific_energy`` there (the key of those values).
         """
         if mode not in self._steps:
             def build(m: AscentModel) -> tuple[list[ca.SX], list[ca.SX]]:
@@ -111,9 +112,10 @@ class CompiledDynamics:
                 scale = ATOL + ca.fmax(ca.fabs(y), ca.fabs(y_new)) * RTOL
                 norm = ca.norm_2(err / scale) / math.sqrt(4.0)
                 mach = m.flight_condition(y_new[0], y_new[2]).mach
-                air = atmosphere_outputs(m, y_new[2], m.specific_energy(y_new[0], y_new[2]))
+                energy = m.specific_energy(y_new[0], y_new[2])
+                air = atmosphere_outputs(m, y_new[2], energy)
                 axial = axial_load(m, y_new[0], y_new[2], y_new[3], u[0], u[1], u[2], mode)
-                return [y, u, h], [ca.vertcat(y_new, norm, mach, air, axial)]
+                return [y, u, h], [ca.vertcat(y_new, norm, mach, air, axial, energy)]
 
             self._steps[mode] = self.functions.function(f"dp5_step_{mode}", build, cse=True)
         return self._steps[mode]
@@ -316,7 +318,8 @@ def fly(case: Case, model: AscentModel, guidance: Guidance, *, time_limit: float
                 nfev += 7
                 t, y, mach_next = t_next, y_new, mach_new
                 if truth is not None:
-                    truth.known_at(y, out[6:12], out[12], c.alpha, d.mode, d.eta_ab, d.eta_r)
+                    truth.known_at(y, out[6:12], out[12], c.alpha, d.mode, d.eta_ab, d.eta_r,
+                                   out[13])
                 if progress is not None:
                     progress(t, mach)
                 continue
