@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import os
 from pathlib import Path
 
 import casadi as ca
@@ -161,9 +162,12 @@ def test_call_is_first_and_a_bound_input_is_kept():
     assert bound.call(0.0, 0.0, 1.0) == (0.0, 1.0)  # the bound values stay
 
 
-def test_flown_functions_with_the_draws_as_an_input_are_the_flown_model(paper_model, tmp_path):
+def test_flown_functions_with_the_draws_as_an_input_are_the_flown_model(paper_model):
     """A campaign run's flown model: its functions, built once with the run's numbers as
-    an input (and in machine code), give the values of the same functions built on it."""
+    an input (and in machine code), give the values of the same functions built on it.
+
+    The machine code is the test run's kept libraries (``SSTO_NATIVE_DIR``, named by what
+    they are built from): compiled in a cold run, loaded in a warm one, as a campaign does."""
     from ssto_cli.guidance.fast import OutputModels
     from ssto_cli.guidance.simulate import CompiledDynamics
     from ssto_cli.model.dispersion import flown_parameters, perturbed_model
@@ -183,7 +187,7 @@ def test_flown_functions_with_the_draws_as_an_input_are_the_flown_model(paper_mo
                     "temperature": 0.02 * rng.standard_normal(PROFILE_GRID.size)}
         flown = perturbed_model(model, draws, profiles)
         assert flown_parameters(flown) is not None and flown_parameters(model) is None
-        for where in (None, tmp_path):
+        for where in (None, Path(os.environ["SSTO_NATIVE_DIR"])):
             dyn = CompiledDynamics(flown, where)
             out = OutputModels(flown, where)
             for mode in (0, 1):
