@@ -237,6 +237,41 @@ def test_axial_load_correction_does_not_count_the_limit_throttle_as_a_model_erro
     assert abs(law.axial_bias) < 0.005
 
 
+def test_tracker_takes_the_limit_the_limit_throttle_holds_not_the_full_throttle_axial_load(
+        paper_case, paper_model):
+    # on the 1 g arc the heating limit is reached and the limit throttle holds it by cutting
+    # the air-breather to 0.3: the axial load flown at that throttle is far under its limit,
+    # and the tracker takes the heating (at once: over its limit) for the lift to hold, the
+    # throttle coming back. Read at full throttle (1.03 g here) the axial load would look
+    # the more exceeded and keep the lift loop on it while the cut engine barely accelerates
+    # the vehicle (a stall that ran dispersed flights out of propellant)
+    m = paper_model
+    g = dataclasses.replace(paper_case.guidance, law="tracker", limit_throttle=True,
+                            switch_dwell=5.0)
+    case = dataclasses.replace(paper_case, guidance=g)
+    outputs = OutputModels(m)
+    v, mass, mode = 5300.0, 9.5e4, 1
+    lo, hi = 30e3, 45e3  # the altitude where Q is 1 % over its limit
+    limit_q = case.constraints.heating.limit
+    for _ in range(60):
+        h = 0.5 * (lo + hi)
+        r = m.earth_radius + h
+        energy = float(m.specific_energy(v, r))
+        lo, hi = (h, hi) if outputs.evaluate("heating", r, energy, mass, mode).value > (
+            1.01 * limit_q) else (lo, h)
+    limit_a = case.constraints.axial_load.limit
+    full = outputs.evaluate("axial_load", r, energy, mass, mode, 1.0, 0.0).value / limit_a
+    cut = outputs.evaluate("axial_load", r, energy, mass, mode, 0.3, 0.0).value / limit_a
+    assert full > 1.02 and cut < 0.2
+    law = Guidance(m, case, _FakeManifold([(energy - 1.0, "axial_load")]))
+    law._controller, law._mode, law._eta_flown = "axial_load", mode, 0.3
+    law.flown(0.02)
+    assert law.decide(0.0, (v, 0.0, r, mass)).controller == "heating"
+    # at full throttle (the limit throttle not cutting) the axial load is the more exceeded
+    law._controller, law._candidate, law._eta_flown = "axial_load", None, 1.0
+    assert law.decide(0.1, (v, 0.0, r, mass)).controller == "axial_load"
+
+
 def test_tracker_switches_modes_forward_where_the_thrusts_are_equal(paper_case, paper_model):
     m = paper_model
     law = _tracker(paper_case, paper_model, [])

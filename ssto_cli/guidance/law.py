@@ -278,21 +278,30 @@ class Guidance:
 
         The level value of the output (measured q and Q with air data on); for the axial load
         the larger of the level value and the load flown since the last update (the level
-        axial load lags it where the flight is not level).
+        axial load lags it where the flight is not level), both at the air-breather's throttle
+        flown: where the limit throttle holds q or Q by cutting it, the axial load at full
+        throttle is not what the vehicle flies, and read as binding it would keep the lift
+        loop on the axial load while the throttle holds the later limit (a stall, the vehicle
+        barely accelerating on a cut engine).
         """
         v, _, r, m = state
         if energy is None:
             energy = self._energy(v, r)
         mode = self._mode if self._mode is not None else 0
+        eta = self._eta_flown if self._eta_flown is not None else 1.0
         out = {}
         enabled, hold = self._enabled, self._hold
         for name in names:
             if not enabled[name]:
                 continue
-            value = self.value(name, r, energy, m, mode)
-            if name == "axial_load" and self._alpha_flown is not None:
-                source = self.measured if self.measured is not None else self.outputs
-                value = max(value, source.flown_axial_load(v, r, m, self._alpha_flown, mode))
+            if name == "axial_load":
+                value = self.value(name, r, energy, m, mode, eta)
+                if self._alpha_flown is not None:
+                    source = self.measured if self.measured is not None else self.outputs
+                    value = max(value, source.flown_axial_load(v, r, m, self._alpha_flown, mode,
+                                                               eta))
+            else:
+                value = self.value(name, r, energy, m, mode)
             out[name] = value / hold[name]
         return out
 
