@@ -172,6 +172,35 @@ def test_error_estimate_falls_with_refinement_at_the_scheme_order():
     assert errs[0] / errs[1] > 8
 
 
+def test_the_error_estimates_gauss_rule_is_numpys_to_the_bit():
+    import importlib
+
+    verify = importlib.import_module("ssto_cli.ocp.verify")  # the module, not ocp.verify
+    x, w = np.polynomial.legendre.leggauss(5)
+    assert np.array_equal(verify._GL_X, 0.5 * (x + 1.0))
+    assert np.array_equal(verify._GL_W, 0.5 * w)
+
+
+def test_the_mapped_point_function_is_all_with_only_the_phases_outputs():
+    import casadi as ca
+
+    constraint = ocp.PathConstraint("speed", lambda x, u: x[1] * u[0], -2.0, 2.0)
+    with_path = _double_integrator(path=(constraint,))
+    no_cost = ocp.Phase("free", states=with_path.states, controls=with_path.controls,
+                        dynamics=lambda x, u: [x[1], u[0]], duration=(1.0, 1.0))
+    rng = np.random.default_rng(0)
+    x, u = rng.normal(size=(2, 1)), rng.normal(size=(1, 1))
+    for phase, outputs in ((with_path, ("f", "g", "L")), (no_cost, ("f",))):
+        fns = phase.functions()
+        full = [np.asarray(v, float) for v in fns["all"].call([ca.DM(x), ca.DM(u)])]
+        points = [np.asarray(v, float) for v in fns["points"].call([ca.DM(x), ca.DM(u)])]
+        assert fns["points"].n_out() == len(outputs)
+        for k, name in enumerate(outputs):
+            assert np.array_equal(points[k], full[("f", "g", "L").index(name)])
+    assert not np.any(full[1].size)  # no path: g has no rows
+    assert np.array_equal(full[2], [[0.0]])  # no running cost: L is 0
+
+
 def test_a_path_overshoot_splits_its_segment_in_proportion_and_its_neighbours():
     # a corner of the controls inside a segment: the overshoot falls as h, so a segment
     # 6 times over the path tolerance is cut in 6, and its neighbours in two (the corner

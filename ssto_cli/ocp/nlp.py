@@ -329,10 +329,12 @@ class TranscribedProblem:
         cost: Any = 0.0
         smoothing: Any = 0.0
 
-        def add(kind, name, p, expr, lo, hi, tau, scale, units=""):
+        def add(kind, name, p, expr, lo, hi, tau, scale, units="", rows=None):
+            # expr None: its ``rows`` rows were appended to g_parts already
             nonlocal row
-            m = expr.numel()
-            g_parts.append(ca.vec(expr))
+            m = expr.numel() if expr is not None else rows
+            if expr is not None:
+                g_parts.append(ca.vec(expr))
             lbg.append(np.broadcast_to(np.asarray(lo, float), (m,)).copy())
             ubg.append(np.broadcast_to(np.asarray(hi, float), (m,)).copy())
             blocks.append(_Block(kind, name, p, row, row + m, np.asarray(tau, float), scale, units))
@@ -375,8 +377,11 @@ class TranscribedProblem:
                 evaluate=self._evaluate,
             )
             dtau = mesh[:-1] if ex.defect_tau is None else ex.defect_tau
-            for i, v in enumerate(ph.states):
-                add("defect", v.name, p, ex.defects[i, :].T, 0.0, 0.0, dtau, v.scale, v.units)
+            # one expression for the phase's defects, state by state (the rows' order)
+            g_parts.append(ca.vec(ex.defects.T))
+            for v in ph.states:
+                add("defect", v.name, p, None, 0.0, 0.0, dtau, v.scale, v.units,
+                    rows=ex.defects.shape[1])
             if ph.path:
                 for gv, taus in ex.path_points:
                     for j, c in enumerate(ph.path):

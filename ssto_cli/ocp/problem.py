@@ -215,8 +215,11 @@ class Phase:
         ``"f"`` dynamics, ``"g"`` path constraints (if any), ``"L"`` running cost (if any),
         and ``"all"``, returning (f, g, L) together with common subexpressions eliminated,
         so that quantities shared by the dynamics and the constraints (an atmosphere or
-        engine table look-up, say) are evaluated once per point. Built once per phase and
-        kept: the mesh checks and the verification ask for them after every solve.
+        engine table look-up, say) are evaluated once per point; ``"points"``, the same
+        expressions with only the outputs the phase has (f, then g with path constraints,
+        then L with a running cost), which the transcriptions map over the points. Built
+        once per phase and kept: the mesh checks and the verification ask for them after
+        every solve.
         """
         cached = self.__dict__.get("_functions")
         if cached is not None:
@@ -244,6 +247,15 @@ class Phase:
             [x, u],
             [shared[: self.nx], shared[self.nx : self.nx + ng], shared[self.nx + ng]],
         )
+        # the same with only the outputs the phase has: an output of a mapped call that the
+        # NLP never reads (no path constraint, no running cost) still costs CasADi's
+        # derivatives of the call, about a fifth of nlpsol's construction on a small problem
+        outputs = [shared[: self.nx]]
+        if self.path:
+            outputs.append(shared[self.nx : self.nx + ng])
+        if self.lagrange is not None:
+            outputs.append(shared[self.nx + ng])
+        out["points"] = ca.Function(f"{self.name}_points", [x, u], outputs)
         object.__setattr__(self, "_functions", out)  # frozen: a cache, not a field
         return dict(out)
 

@@ -96,7 +96,8 @@ class Transcription(ABC):
         Parameters
         ----------
         fns
-            ``Phase.functions()``: ``"f"`` dynamics, optionally ``"g"`` path and ``"L"``.
+            ``Phase.functions()``: ``"f"`` dynamics, optionally ``"g"`` path and ``"L"``,
+            ``"all"`` and ``"points"`` (what is mapped over the points).
         x
             States at the state points (``state_tau(tau)``), unscaled.
         u
@@ -175,11 +176,21 @@ def _map(fn: ca.Function, n: int, threads: int = 1) -> ca.Function:
     return fn.map(n)
 
 
-def _points(fn: ca.Function, n: int, threads: int, evaluate: Any, x: Any, u: Any) -> Any:
-    """The point function at ``n`` points: mapped, or through ``evaluate``."""
+def _points(
+    fns: dict[str, ca.Function], n: int, threads: int, evaluate: Any, x: Any, u: Any
+) -> Any:
+    """(f, g, L) of the point function at ``n`` points: mapped, or through ``evaluate``.
+
+    The map is of ``fns["points"]``, which has only the outputs the phase has; a missing
+    g is 0 rows, a missing L is 0 (as ``fns["all"]`` gives them).
+    """
     if evaluate is not None:
-        return evaluate(fn, n, x, u)
-    return _map(fn, n, threads)(x, u)
+        return evaluate(fns["all"], n, x, u)
+    out = _map(fns["points"], n, threads).call([x, u])
+    f = out.pop(0)
+    g = out.pop(0) if "g" in fns else ca.MX(0, n)
+    lag = out.pop(0) if "L" in fns else ca.MX.zeros(1, n)
+    return f, g, lag
 
 
 def _segment(t_nodes: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -210,11 +221,11 @@ class HermiteSimpson(Transcription):
         u_nodes = u[:, 0::2]
         u_mid = u[:, 1::2]
         x_nodes = x[:, 0::2] if self.separated else x
-        f, g, lk = _points(fns["all"], n + 1, threads, evaluate, x_nodes, u_nodes)
+        f, g, lk = _points(fns, n + 1, threads, evaluate, x_nodes, u_nodes)
         hh = ca.repmat(h, nx, 1)
         hermite = 0.5 * (x_nodes[:, :-1] + x_nodes[:, 1:]) + hh / 8.0 * (f[:, :-1] - f[:, 1:])
         x_mid = x[:, 1::2] if self.separated else hermite
-        f_mid, g_mid, lm = _points(fns["all"], n, threads, evaluate, x_mid, u_mid)
+        f_mid, g_mid, lm = _points(fns, n, threads, evaluate, x_mid, u_mid)
         defects = x_nodes[:, 1:] - x_nodes[:, :-1] - hh / 6.0 * (
             f[:, :-1] + 4.0 * f_mid + f[:, 1:]
         )
@@ -307,7 +318,7 @@ class Trapezoid(Transcription):
         n = len(tau) - 1
         nx = x.shape[0]
         h = duration * ca.DM(np.diff(tau)).T
-        f, g, lk = _points(fns["all"], n + 1, threads, evaluate, x, u)
+        f, g, lk = _points(fns, n + 1, threads, evaluate, x, u)
         hh = ca.repmat(h, nx, 1)
         defects = x[:, 1:] - x[:, :-1] - hh / 2.0 * (f[:, :-1] + f[:, 1:])
         defects = defects / ca.repmat(ca.DM(x_scale), 1, n)

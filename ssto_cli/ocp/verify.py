@@ -26,8 +26,14 @@ from ssto_cli.ocp.solution import PhaseSolution, Solution, Violation
 
 __all__ = ["VerificationReport", "mesh_errors", "segment_path_violations", "verify"]
 
-# 5-point Gauss-Legendre rule on [0, 1]
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(5)
+# The 5-point Gauss-Legendre rule on [-1, 1] (nodes +-sqrt(5 -+ 2 sqrt(10/7)) / 3 and 0), as
+# numpy.polynomial.legendre.leggauss(5) gives it, to the last bit (tests/test_ocp.py): written
+# out, so that importing the layer does not import numpy.polynomial (about 10 ms)
+_GL_X = np.array([-0.906179845938664, -0.5384693101056831, 0.0, 0.5384693101056831,
+                  0.906179845938664])
+_GL_W = np.array([0.23692688505618928, 0.4786286704993663, 0.5688888888888887,
+                  0.4786286704993663, 0.23692688505618928])
+# on [0, 1]
 _GL_X = 0.5 * (_GL_X + 1.0)
 _GL_W = 0.5 * _GL_W
 
