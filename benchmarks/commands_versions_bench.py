@@ -14,7 +14,10 @@ the result file):
   derivatives in CasADi's virtual machine);
 * ``optimize-warm``: the same warm-started on this tree's converged result of the case
   (``--warm-start``, computed once untimed: no IPOPT iteration is left to do), with a cache
-  directory that holds the fitted splines and the compiled code (as ``reduce0``);
+  directory that holds the fitted splines and the compiled code (as ``reduce0``) and the
+  check of the converged result that its run kept (``verification``: a tree that reads it
+  back does not re-integrate the same solution, ``verification_reused``); the other
+  commands run without any kept check;
 * ``reduce0`` and ``reduce1``: ``ssto reduce configs/paper-qaQ.yaml --order 0|1``, with a
   cache directory that holds the compiled slow control (its ``native`` subdirectory, built
   by an untimed run first) and nothing else, as on any machine after the first run;
@@ -38,6 +41,7 @@ import argparse
 import json
 import os
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -74,11 +78,18 @@ def _ssto(tree: Path, args: list[str], env: dict[str, str]) -> subprocess.Comple
                           capture_output=True, text=True, check=False)
 
 
-def _keep_native_only(cache: Path) -> None:
-    """Remove the cache's slow-trajectory entries, keep its compiled code."""
+def _keep_native_only(cache: Path, verification: bool = False) -> None:
+    """Remove the cache's slow-trajectory entries, keep its compiled code.
+
+    The optimizer's checks of its solutions (``verification``) are removed too, unless
+    ``verification``: a cold run that found the check of the previous run's identical
+    solution would not be a cold run.
+    """
     for entry in cache.glob("*"):
         if entry.is_file():
             entry.unlink()
+    if not verification:
+        shutil.rmtree(cache / "verification", ignore_errors=True)
 
 
 def _children_cpu() -> float:
@@ -95,7 +106,7 @@ def run(tree: Path, name: str, out: Path, cache: Path) -> tuple[float, float, fl
         env = {"SSTO_CACHE_DIR": str(cache)}
     elif name in NATIVE_ONLY:
         native = cache.with_name(cache.name + "-native")
-        _keep_native_only(native)
+        _keep_native_only(native, verification=name == "optimize-warm")
         env = {"SSTO_CACHE_DIR": str(native)}
     c0, t0 = _children_cpu(), time.perf_counter()
     _ssto(tree, [*args, "--out", str(out), "-q"], env)

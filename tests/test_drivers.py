@@ -22,6 +22,9 @@ RUN_FACTS = {"start_time", "wall_time_s", "command_line"}
 SCALE_LINKS = {"DIMENSION_LIST", "REFERENCE_LIST"}  # HDF5 object references, per file
 WALL_TIMES = {"flight_wall_time_s", "manifold_wall_time_s", "build_time_s", "solve_time_s",
               "verify_time_s"}
+# whether the optimizer's check of its solution was read back (a second run of the same
+# solution finds the first one's): a fact of the run, the check's figures being the same
+READ_BACK = {"verification_reused"}
 
 
 def _contents(path: Path) -> dict[str, object]:
@@ -29,7 +32,8 @@ def _contents(path: Path) -> dict[str, object]:
     out: dict[str, object] = {}
 
     def visit(name: str, item: object) -> None:
-        timing = name.rsplit("/", 1)[-1] in WALL_TIMES or name == "mesh_history/wall_time"
+        timing = name.rsplit("/", 1)[-1] in WALL_TIMES | READ_BACK \
+            or name == "mesh_history/wall_time"
         for key, value in item.attrs.items():
             if key in SCALE_LINKS:
                 continue

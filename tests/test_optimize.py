@@ -159,6 +159,12 @@ def test_warm_start_on_the_same_case_begins_on_its_converged_mesh(quick_result, 
     history = warm.groups["mesh_history"]
     assert history["nodes"].values[0] == cold.summary["mesh_nodes"].value
     assert history["iterations"].values[0] <= 1
+    # the check is the cold run's, read back, when and only when the warm run ended on the
+    # cold run's NLP point to the bit (here it moves on: the case's last pass stopped short)
+    same = np.array_equal(warm.groups["nlp_variables"]["z"].values,
+                          cold.groups["nlp_variables"]["z"].values)
+    assert bool(warm.summary["verification_reused"].value) == same
+    assert not cold.summary["verification_reused"].value
     assert cold.groups["nlp_variables"]["z"].values.size == \
         cold.groups["nlp_variables"]["lam_x"].values.size
     # without the NLP point (a file of an earlier version), from the trajectory alone

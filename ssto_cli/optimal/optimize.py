@@ -24,6 +24,7 @@ from ssto_cli.model.atmosphere import standard_atmosphere
 from ssto_cli.model.case import Case
 from ssto_cli.model.dynamics import AscentModel
 from ssto_cli.optimal import ascent
+from ssto_cli.optimal.verification import verified
 from ssto_cli.results.figures import ConstraintArc
 
 __all__ = [
@@ -120,6 +121,8 @@ class OptimizeOutcome:
     """Seconds inside IPOPT, all starts and passes."""
     verify_time: float = 0.0
     """Seconds of the re-integration check."""
+    verification_reused: bool = False
+    """The check's report was this solution's, read back (:mod:`ssto_cli.optimal.verification`)."""
 
 
 @lru_cache(maxsize=8)
@@ -630,7 +633,8 @@ def run_optimize(
         start_iterations = int(sum(s_["iterations"] for s_ in starts))
         sol.iterations = start_iterations + (0 if sol is failed_default else sol.iterations)
     verify_start = time.perf_counter()
-    report = ocp.verify(ap.problem, sol, state_tolerance=state_tol, path_tolerance=path_tol)
+    # the check of this very solution, read back if it was made (a warm start on its mesh)
+    report, reused = verified(ap.problem, sol, case, state_tol, path_tol)
     verify_time = time.perf_counter() - verify_start
     arrays = ascent.trajectory_arrays(ap, sol)
     last = sol.phases[-1]
@@ -677,4 +681,5 @@ def run_optimize(
         build_time=build_time,
         solve_time=solve_time,
         verify_time=verify_time,
+        verification_reused=reused,
     )

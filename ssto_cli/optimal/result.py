@@ -109,6 +109,7 @@ def outcome_result(outcome: OptimizeOutcome, case: Case, *, record: CaseRecord |
         build_time_s=figure("build_time_s", outcome.build_time),
         solve_time_s=figure("solve_time_s", outcome.solve_time),
         verify_time_s=figure("verify_time_s", outcome.verify_time),
+        verification_reused=figure("verification_reused", bool(outcome.verification_reused)),
         mesh_nodes=figure("mesh_nodes", int(sum(len(m) for m in sol.meshes))),
         mesh_error=figure("mesh_error", float(sol.stats.get("max_mesh_error", np.nan))),
         verification_max_state_error=figure("verification_max_state_error",

@@ -129,6 +129,8 @@ FIGURES: Final[dict[str, Quantity]] = {
     "build_time_s": Q("s", "building the NLPs, all starts and passes"),
     "solve_time_s": Q("s", "inside IPOPT, all starts and passes"),
     "verify_time_s": Q("s", "the re-integration check"),
+    "verification_reused": Q("", "the check's report read back: made earlier for this very "
+                             "solution, case and code (a warm start on its mesh)"),
     "mesh_nodes": Q("1", "final mesh nodes"),
     "mesh_error": Q("1", "largest relative local error of a segment"),
     "verification_max_state_error": Q("1", "re-integrated state error / scale"),
