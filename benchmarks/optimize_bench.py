@@ -3,8 +3,11 @@
 Usage: python benchmarks/optimize_bench.py [--repeat 3] [--cases paper-q paper-qa paper-qaQ]
 
 Cold: run_optimize from the automatic initial guess (three terminal-climb starts on the first
-mesh, then mesh refinement). Warm: the same case solved again on the converged mesh, IPOPT
-warm-started from the cold optimum (primal and dual), with the verification. Each figure is
+mesh, then mesh refinement), the kept checks of earlier solutions removed first
+(``ssto_cli.optimal.verification.forget_checks``: each cold run re-integrates its optimum).
+Warm: the same case solved again on the converged mesh, IPOPT warm-started from the cold
+optimum (primal and dual); its verification is the cold run's, read back when IPOPT ends on
+the cold optimum's point (``verification_reused``), as in ``ssto optimize``. Each figure is
 the median of --repeat runs; peak memory is the process's maximum resident set size after
 all runs of a case (ru_maxrss), so it is an upper bound for one run.
 """
@@ -18,6 +21,7 @@ from pathlib import Path
 
 from ssto_cli.io.cases import load_case
 from ssto_cli.optimal.optimize import run_optimize
+from ssto_cli.optimal.verification import forget_checks
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,6 +43,7 @@ def main() -> None:
         cold_t, cold_i, warm_t, warm_i = [], [], [], []
         nodes = 0
         for _ in range(args.repeat):
+            forget_checks()
             t0 = time.perf_counter()
             cold = run_optimize(case)
             cold_t.append(time.perf_counter() - t0)

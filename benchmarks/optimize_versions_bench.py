@@ -10,7 +10,10 @@ the multi-start, refinement, verification, the result file); the whole process `
 configs/CASE.yaml --warm-start COLD.h5`` started from that cold result (``--warm-start``); and
 in one process a cold ``run_optimize`` followed by the warm one on its converged mesh (IPOPT
 warm-started with the cold optimum's primal and dual values; the figure docs/benchmarks.md
-calls warm). With ``--from RESULT.h5`` (a result of the case, e.g. of an earlier cold run)
+calls warm). Each cold run starts with the optimizer's kept checks removed
+(``ssto_cli.optimal.verification.forget_checks``, in a tree that has them), so that it
+re-integrates its optimum; a warm run reads the cold run's back when it ends on its point.
+With ``--from RESULT.h5`` (a result of the case, e.g. of an earlier cold run)
 only the ``--warm-start`` process is timed, both trees starting from that result. Prints
 each run, the medians of the wall and the CPU times (user + system of the process; under
 load the wall time is mostly waiting for a core), the ratios (this / earlier, and
@@ -31,7 +34,15 @@ from pathlib import Path
 
 NEW = Path(__file__).resolve().parents[1]
 
-INNER = """
+FORGET = """
+try:  # a cold run re-integrates its optimum: the kept checks removed (a tree that keeps them)
+    from ssto_cli.optimal.verification import forget_checks
+    forget_checks()
+except ImportError:
+    pass
+"""
+
+INNER = FORGET + """
 import sys, time
 from pathlib import Path
 from ssto_cli.io.cases import load_case
@@ -67,6 +78,8 @@ def _cpu() -> float:
 
 def cold(tree: Path, case: str, out: Path, *extra: str) -> tuple[float, float, float]:
     """(wall, CPU, fuel to M 21) of one whole ``ssto optimize`` process."""
+    if "--warm-start" not in extra:
+        subprocess.run([sys.executable, "-c", FORGET], env=_env(tree), check=True, cwd=tree)
     c0, t0 = _cpu(), time.perf_counter()
     subprocess.run([sys.executable, "-c", "from ssto_cli.cli import app; app()", "optimize",
                     str(tree / "configs" / f"{case}.yaml"), "--out", str(out), "-q", *extra],

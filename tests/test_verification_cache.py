@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 
 from ssto_cli import ocp
-from ssto_cli.optimal.verification import verified
+from ssto_cli.optimal.verification import forget_checks, verified
 
 
 def _solved() -> tuple[ocp.Problem, ocp.Solution]:
@@ -52,3 +52,12 @@ def test_no_cache_no_reuse(monkeypatch):
     for _ in range(2):
         _, reused = verified(problem, sol, {"case": 1}, 1e-3, 1e-2)
         assert not reused
+
+
+def test_forgotten_checks_run_again(monkeypatch, tmp_path):
+    monkeypatch.setenv("SSTO_CACHE_DIR", str(tmp_path))
+    problem, sol = _solved()
+    assert [verified(problem, sol, {"case": 1}, 1e-3, 1e-2)[1] for _ in range(2)] == [False, True]
+    forget_checks()
+    assert not (tmp_path / "verification").exists()
+    assert not verified(problem, sol, {"case": 1}, 1e-3, 1e-2)[1]

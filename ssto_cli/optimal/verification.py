@@ -19,6 +19,7 @@ import json
 import os
 import pickle
 import platform
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -30,10 +31,22 @@ from ssto_cli import ocp
 from ssto_cli.numerics.cachedir import cache_directory
 from ssto_cli.results.record import code_digest
 
-__all__ = ["KEY_FORMAT", "verification_key", "verified"]
+__all__ = ["KEY_FORMAT", "forget_checks", "verification_key", "verified"]
 
 KEY_FORMAT = "ascent-verification-1"
 """Version of :func:`verification_key`'s layout and of the stored report's (part of the key)."""
+
+
+def _directory() -> Path | None:
+    base = cache_directory()
+    return base / "verification" if base is not None else None
+
+
+def forget_checks() -> None:
+    """Remove the kept reports: the next check of any solution runs (a benchmark's cold run)."""
+    directory = _directory()
+    if directory is not None:
+        shutil.rmtree(directory, ignore_errors=True)
 
 
 def verification_key(
@@ -115,8 +128,7 @@ def verified(
         The report, and whether it was read from ``directory`` instead of computed.
     """
     if directory is None:
-        base = cache_directory()
-        directory = base / "verification" if base is not None else None
+        directory = _directory()
     key = verification_key(problem_data, solution, state_tolerance, path_tolerance) \
         if directory is not None else None
     path = directory / f"{key}.json" if directory is not None and key is not None else None
